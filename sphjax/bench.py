@@ -99,9 +99,10 @@ def scaled_scene(dim: int, n_target: int, dtype: str = "float32", initial_speed:
 
 
 def default_steps(n_particles: int, quick: bool) -> int:
-    """Steps per timed call: about 2 M particle-steps (0.6 M with ``quick``), 20..400."""
-    budget = 0.6e6 if quick else 2e6
-    return int(min(400, max(20, round(budget / n_particles / 10) * 10)))
+    """Steps per timed call: about 3 M particle-steps, 50..400 (``quick``: 0.6 M, 20..400),
+    so that a call spans several neighbour rebuilds."""
+    budget, least = (0.6e6, 20) if quick else (3e6, 50)
+    return int(min(400, max(least, round(budget / n_particles / 10) * 10)))
 
 
 def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: bool, dtype: str,
@@ -175,13 +176,13 @@ def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: 
 def markdown(rows: list[dict]) -> str:
     """The results as a markdown table."""
     head = ("| case | particles | steps/call | M particle-steps/s (median) | best | wall s/call | "
-            "CPU s/call | compile s | rebuild every | pairs / slots |")
+            "CPU s/call | compile s | rebuild every | pairs / slots | re-allocations |")
     lines = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for r in rows:
         lines.append(f"| {r['case']} ({r['dtype']}) | {r['particles']} | {r['steps']} | "
                      f"**{r['mpsteps_per_s']:.2f}** | {r['mpsteps_per_s_best']:.2f} | {r['median_s']:.3f} | "
                      f"{r['cpu_s']:.3f} | {r['compile_s']:.1f} | {r['steps_per_rebuild']:.1f} steps | "
-                     f"{r['pairs']} / {r['pair_slots']} |")
+                     f"{r['pairs']} / {r['pair_slots']} | {r['reallocations']} |")
     return "\n".join(lines)
 
 
@@ -226,16 +227,26 @@ def main(argv=None) -> int:
     cases = parse_cases(args.cases or (QUICK_CASES if args.quick else DEFAULT_CASES))
     repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     print(f"sphjax bench: {environment()}")
-    rows = []
+    rows, failed = [], []
     for dim, n in cases:
-        rows.append(bench_case(dim, n, repeats, args.steps, args.quick, args.dtype, args.initial_speed, args.set))
+        try:
+            rows.append(bench_case(dim, n, repeats, args.steps, args.quick, args.dtype, args.initial_speed, args.set))
+        except RuntimeError as e:              # an unstable or overflowing case: report, go on
+            print(f"  -> failed: {e}")
+            failed.append(f"{dim}D, ~{n} particles: {e}")
+            continue
         r = rows[-1]
         print(f"  -> {r['mpsteps_per_s']:.2f} M particle-steps/s (compile {r['compile_s']:.1f} s)")
     print()
+    if not rows:
+        return 1
     print(markdown(rows))
     speeds = sorted({round(r["initial_speed"], 3) for r in rows})
     print(f"\nmedian of {repeats} calls after one warm-up call; initial column speed {speeds} m/s; "
           f"skin {rows[0]['skin_h']} h, {rows[0]['format']} neighbour rows.")
+    for f in failed:
+        print(f"FAILED: {f}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"environment": environment(), "results": rows}, indent=2))
-    return 0
+        Path(args.json).write_text(json.dumps({"environment": environment(), "results": rows, "failed": failed},
+                                              indent=2))
+    return 1 if failed else 0

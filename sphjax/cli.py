@@ -49,6 +49,9 @@ def cmd_run(args) -> int:
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         write_netcdf(result.to_xarray(), tmp / "result.nc")
+        imp = result.impulse_dataset()
+        if imp is not None:
+            write_netcdf(imp, tmp / "impulse.nc")
         (tmp / "config.yaml").write_text(yaml.safe_dump(scene.config.model_dump(mode="json"), sort_keys=False))
         (tmp / "summary.txt").write_text(result.summary() + "\n")
         if out.exists():
@@ -58,7 +61,7 @@ def cmd_run(args) -> int:
         if tmp.exists():
             shutil.rmtree(tmp)
     print(result.summary())
-    print(f"wrote {out / 'result.nc'}")
+    print(f"wrote {out / 'result.nc'}" + (f" and {out / 'impulse.nc'}" if result.records else ""))
     return code
 
 

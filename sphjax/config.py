@@ -258,6 +258,21 @@ class Walls(_Model):
     no_slip: bool = False
 
 
+class Protected(_Model):
+    """A plan-view box (x[, y] bounds, m) marking the protected stretch of the shore."""
+    lower: list[float]
+    upper: list[float]
+
+
+class Impulse(_Model):
+    """Shore-impulse record for the ``impulse`` effect (see :mod:`sphjax.impulse`):
+    ``bin_size`` (m, default 4 dx) of the surface bins, ``shore`` the name of the
+    protected part (default: the coast), ``protected`` an optional plan-view stretch."""
+    bin_size: Optional[float] = Field(None, gt=0)
+    shore: Optional[str] = None
+    protected: Optional[Protected] = None
+
+
 class Shifting(_Model):
     """Particle shifting for the ``shifting`` effect (Sun et al. 2017): displacement per step
     -coefficient h U dt sum_j V_j [1 + anti_clumping (W_ij/W(dx))^4] grad W_ij, capped at
@@ -289,7 +304,7 @@ class Output(_Model):
 
 EFFECT_NAMES = ("gravity", "pressure", "viscosity.artificial", "viscosity.laminar",
                 "density_diffusion.molteni", "density_diffusion.fourtakas", "walls",
-                "damping", "shifting")
+                "damping", "shifting", "impulse")
 
 
 class SceneConfig(_Model):
@@ -312,6 +327,7 @@ class SceneConfig(_Model):
     walls: Walls = Walls()
     shifting: Shifting = Shifting()
     damping: Damping = Damping()
+    impulse: Impulse = Impulse()
     neighbours: Neighbours = Neighbours()
     solver: Solver
     output: Output = Output()
@@ -328,6 +344,8 @@ class SceneConfig(_Model):
             raise ValueError("choose one of viscosity.artificial and viscosity.laminar")
         if "density_diffusion.molteni" in v and "density_diffusion.fourtakas" in v:
             raise ValueError("choose one density_diffusion variant")
+        if "impulse" in v and "walls" not in v:
+            raise ValueError("the impulse record needs the walls effect (it records the wall forces)")
         return v
 
     @model_validator(mode="after")
@@ -461,10 +479,30 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> SceneCo
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {e}") from None
     raw = apply_overrides(raw or {}, overrides or [])
     coast = raw.get("coast") if isinstance(raw, dict) else None
-    if isinstance(coast, dict):                       # geometry files are relative to the config
+    if isinstance(coast, dict):
         for key in ("mesh", "raster", "profile"):
-            f = coast.get(key)
-            if isinstance(f, str) and not Path(f).is_absolute() and not Path(f).exists() \
-                    and (path.parent / f).exists():
-                coast[key] = str(path.parent / f)
+            if isinstance(coast.get(key), str):
+                coast[key] = resolve_data_path(coast[key], path.parent)
     return parse_config(raw, source=str(path))
+
+
+#: geometry files shipped with the package (``sphjax/data``)
+DATA_DIR = Path(__file__).resolve().parent / "data"
+
+
+def resolve_data_path(name: str, base: str | Path | None = None) -> str:
+    """Find a geometry file named in a config.
+
+    A relative name is looked up, in order, relative to ``base`` (the config file's
+    folder), the working directory, then the package's bundled data (``sphjax/data``),
+    so ``coast: {mesh: bay_coast.stl}`` finds the shipped coast from any folder.  The
+    first match is returned as an absolute path; a name found nowhere is returned as
+    given, for the loader to report as missing.
+    """
+    p = Path(name).expanduser()
+    if p.is_absolute():
+        return str(p)
+    for folder in ([Path(base)] if base is not None else []) + [Path.cwd(), DATA_DIR]:
+        if (folder / p).is_file():
+            return str((folder / p).resolve())
+    return name

@@ -113,10 +113,11 @@ class NeighbourSystem:
       capacity_factor: head-room of allocated buffers over the counts at allocation.
       format: ``half`` (each pair once, reduced at both ends) or ``full`` (every ordered pair).
       reorder: permute the particle state into cell order at every rebuild.
-      cell_divisions: w, cells per (cutoff + skin): one number for all axes, or
-        (w along axis 0, w along the other axes).  Finer cells across the rows waste
-        fewer candidates and make the half-format rows more even (less padding), but
-        split the stencil into more ranges.
+      cell_divisions: w, cells per (cutoff + skin): one number for all axes, (w along
+        axis 0, w along the other axes), or one per axis.  Finer cells across the rows
+        waste fewer candidates and make the half-format rows more even (less padding),
+        but split the stencil into more ranges.  The default (1, 3) was the fastest of
+        those tried on the 2D and 3D dam breaks.
     """
 
     origin: tuple
@@ -157,8 +158,9 @@ class NeighbourSystem:
         no cell is reached twice through the wrap.
         """
         dim = len(self.box)
-        w = np.asarray(self.cell_divisions, int)
-        w = np.concatenate([w[:1], np.broadcast_to(w[-1], (dim - 1,))]) if w.ndim else np.full(dim, w)
+        w = np.atleast_1d(np.asarray(self.cell_divisions, int))
+        if w.size != dim:           # one for all axes, or (axis 0, the others)
+            w = np.concatenate([w[:1], np.broadcast_to(w[-1], (dim - 1,))])
         n = np.maximum(np.floor(np.asarray(self.box) / (self.radius / w)), 1).astype(int)
         win = w.copy()
         short = np.asarray(self.periodic) & (n < 2 * w + 1)
@@ -323,10 +325,7 @@ class NeighbourSystem:
         near = (slot < total[:, None]) & (r2 < self.radius**2)
         if self.format == "full":
             near = near & (cand != p[:, None])
-        # prefix count along the candidates as a product with a triangular matrix of
-        # ones: exact in float32 (counts < 2^24) and ~2.5x faster than cumsum on CPU
-        upper = jnp.triu(jnp.ones((candidate_capacity, candidate_capacity), jnp.float32))
-        prefix = jnp.dot(near.astype(jnp.float32), upper, precision=jax.lax.Precision.HIGHEST).astype(jnp.int32)
+        prefix = _row_prefix(near)
         count = prefix[:, -1]
         # compact the slot numbers (cheap to scatter; a flat 1-D scatter avoids a slow
         # layout copy of the (N, C) updates), then map the kept slots to indices
@@ -388,9 +387,11 @@ class NeighbourSystem:
         the most of one particle, + 1 (in the 2D dam break the most candidates grow by
         ~20 % from the lattice start to the disordered flow); row slots K = the 90th
         percentile of the partner count (the spill list takes the rest); spill S =
-        ``capacity_factor`` x the larger of the spill now and 4 % of N*K, + 16 (the
-        spill grows from 0 at the lattice start to 1-3 % of N*K in the flow).  A run
-        that outgrows them overflows loudly and is re-allocated by the host.
+        ``capacity_factor`` x the larger of the spill now and 0.12 N sqrt(K), + 16.  The
+        spill is about 0.05 N sigma for a partner count of spread sigma; it grows from 0
+        at a lattice start to ~0.02-0.15 N in the 2D dam break (K = 12) and ~0.5 N in
+        3D (K = 80).  A run that outgrows the capacities overflows loudly and is
+        re-allocated by the host.
         ``volume`` (per particle) is accepted for interface compatibility and not used.
         """
         cf = capacity_factor or self.capacity_factor
@@ -403,7 +404,7 @@ class NeighbourSystem:
         cap_c = int(math.ceil(max_cand * (cf + 0.15))) + 1
         cap_k = max(int(math.ceil(np.percentile(count, 90))), 1)
         spill_now = int(np.maximum(count - cap_k, 0).sum())
-        cap_s = int(math.ceil(cf * max(spill_now, 0.04 * n_part * cap_k))) + 16
+        cap_s = int(math.ceil(cf * max(spill_now, 0.12 * n_part * math.sqrt(cap_k)))) + 16
         # split the rows at K on the host, as _build(x, cap_c, cap_k, cap_s) would
         rows, mask = np.asarray(built["rows"]), np.asarray(built["mask"])
         extra = mask[:, cap_k:]
@@ -452,6 +453,25 @@ class NeighbourSystem:
         if force:
             return rebuild((state, nbrs))
         return jax.lax.cond(self.moved_too_far(state.position, nbrs), rebuild, lambda a: a, (state, nbrs))
+
+
+def _row_prefix(flags, block: int = 64):
+    """Inclusive prefix count along axis 1 of (N, C) booleans, (N, C) int32.
+
+    Computed as products with triangular matrices of ones (exact in float32 for counts
+    below 2^24), ~2.5x faster than ``cumsum`` on XLA:CPU; rows longer than ``block``
+    are split into blocks, so the work stays O(N C block) instead of O(N C^2).
+    """
+    n, c = flags.shape
+    f = flags.astype(jnp.float32)
+    hi = jax.lax.Precision.HIGHEST
+    if c <= block:
+        return jnp.dot(f, jnp.triu(jnp.ones((c, c), jnp.float32)), precision=hi).astype(jnp.int32)
+    nb = -(-c // block)
+    f = jnp.pad(f, ((0, 0), (0, nb * block - c))).reshape(n, nb, block)
+    inner = jnp.einsum("nkb,bc->nkc", f, jnp.triu(jnp.ones((block, block), jnp.float32)), precision=hi)
+    before = jnp.dot(inner[:, :, -1], jnp.triu(jnp.ones((nb, nb), jnp.float32), 1), precision=hi)
+    return (inner + before[:, :, None]).reshape(n, nb * block)[:, :c].astype(jnp.int32)
 
 
 def _materialise(tree):

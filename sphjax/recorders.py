@@ -137,3 +137,85 @@ def probe_pressure(frames: dict, point, h: float, mass=None, kernel: str = "wend
         if wv.sum() >= min_fill:
             out[t] = np.sum(pres[t, near] * wv) / wv.sum()
     return out
+
+
+def surface_elevation(positions: np.ndarray, spacing: float, x_bins: np.ndarray, level: float = 0.0,
+                      axis: int = 0, vertical: int = 1) -> np.ndarray:
+    """Free-surface elevation above still water in bins along ``axis`` for each frame.
+
+    In every bin the surface is the highest main-body particle (see :func:`main_body`, so
+    spray does not count) plus half a spacing, the top of the water that particle
+    represents; a bin without main-body particles reads NaN.
+
+    Args:
+      positions: (T, N, D) or (N, D) particle positions, m.
+      spacing: lattice spacing dx, m.
+      x_bins: (B + 1,) bin edges along ``axis``, m.
+      level: still-water level, m (subtracted, so the result is eta).
+      axis: horizontal axis of the bins.  vertical: the vertical axis (the last in 3D: 2).
+
+    Returns:
+      (T, B) elevation eta in m ((B,) for a single frame).
+    """
+    positions = np.asarray(positions, float)
+    single = positions.ndim == 2
+    frames = positions[None] if single else positions
+    edges = np.asarray(x_bins, float)
+    out = np.full((frames.shape[0], edges.size - 1), np.nan)
+    for k, x in enumerate(frames):
+        body = x[main_body(x, spacing)]
+        b = np.digitize(body[:, axis], edges) - 1
+        ok = (b >= 0) & (b < edges.size - 1)
+        top = np.full(edges.size - 1, -np.inf)
+        np.maximum.at(top, b[ok], body[ok, vertical])
+        out[k] = np.where(np.isfinite(top), top + 0.5 * spacing - level, np.nan)
+    return out[0] if single else out
+
+
+def wave_crest(positions: np.ndarray, spacing: float, x_bins: np.ndarray, level: float = 0.0,
+               axis: int = 0, vertical: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Crest position and height of a wave for each frame, from :func:`surface_elevation`.
+
+    The crest is the vertex of the parabola through the highest bin and its two
+    neighbours (sub-bin accuracy); bins must be wider than the spacing so that every
+    bin under water holds a particle.
+
+    Returns:
+      (x_crest (T,), eta_crest (T,)), m.
+    """
+    eta = np.atleast_2d(surface_elevation(positions, spacing, x_bins, level, axis, vertical))
+    centres = 0.5 * (np.asarray(x_bins)[1:] + np.asarray(x_bins)[:-1])
+    width = centres[1] - centres[0]
+    xc, hc = np.empty(eta.shape[0]), np.empty(eta.shape[0])
+    for k, e in enumerate(np.nan_to_num(eta, nan=-np.inf)):
+        i = int(np.argmax(e))
+        xc[k], hc[k] = centres[i], e[i]
+        if 0 < i < e.size - 1 and np.all(np.isfinite(e[i - 1:i + 2])):
+            a, b, c = e[i - 1], e[i], e[i + 1]
+            den = a - 2 * b + c
+            if den < 0:
+                s = 0.5 * (a - c) / den
+                xc[k] = centres[i] + s * width
+                hc[k] = b - 0.25 * (a - c) * s
+    return xc, hc
+
+
+def shoreline(positions: np.ndarray, spacing: float, axis: int = 0, vertical: int = 1) -> np.ndarray:
+    """Position of the water's landward tip for each frame: the main-body particle
+    (see :func:`main_body`) farthest along ``axis``.
+
+    The run-up is the largest ``[..., 1] - level`` over time (the tip's height above the
+    still-water level, to within half a spacing).
+
+    Args:
+      positions: (T, N, D) particle positions, m.
+
+    Returns:
+      (T, 2) the tip's (position along ``axis``, height along ``vertical``), m.
+    """
+    out = np.empty((positions.shape[0], 2))
+    for k, x in enumerate(np.asarray(positions, float)):
+        body = x[main_body(x, spacing)]
+        i = int(np.argmax(body[:, axis]))
+        out[k] = body[i, axis], body[i, vertical]
+    return out

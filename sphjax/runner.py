@@ -32,12 +32,24 @@ class Result:
         velocity (T, N, D), density, pressure, neighbour_count (T, N), time (T,), status (T,).
       stats: timings and counts (wall_time, compile_time, steps, particle_steps_per_s, ...).
       error: diagnostic text if the run stopped early, else None.
+      records: the shore-impulse record at the last good state (see :mod:`sphjax.impulse`),
+        numpy arrays; empty if the scene does not list the ``impulse`` effect.
+      contact_impulse: (N, B) normal impulse per particle (original order) and wall body.
     """
 
     scene: Scene
     frames: dict
     stats: dict
     error: str | None = None
+    records: dict = dataclasses.field(default_factory=dict)
+    contact_impulse: np.ndarray | None = None
+
+    def impulse_dataset(self):
+        """The shore-impulse record as an xarray Dataset (``impulse.nc``), or None."""
+        if not self.records:
+            return None
+        from sphjax import impulse
+        return impulse.to_dataset(self.scene, self.records, self.contact_impulse)
 
     def to_xarray(self):
         """The frames as an xarray Dataset (see :func:`sphjax.io.to_dataset`)."""
@@ -60,6 +72,9 @@ class Result:
             f"neighbours       mean {nc.mean():.1f}, max {int(nc.max())}",
             f"neighbour list   {st['rebuilds']} rebuilds, {st['reallocations']} re-allocations",
         ]
+        if self.records:
+            from sphjax import impulse
+            lines.append(impulse.summary(s, self.records))
         if self.error:
             lines.append(f"STOPPED          {self.error}")
         return "\n".join(lines)
@@ -155,7 +170,13 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
              "particle_steps_per_s": steps * scene.n_particles / max(wall, 1e-12),
              "rebuilds": int(nbrs.rebuilds), "reallocations": reallocations, "reallocated_at": realloc_times,
              "pair_capacity": nbrs.capacity}
-    result = Result(scene=scene, frames=out, stats=stats, error=error)
+    records, contact = {}, None
+    if state.records:
+        records = {k2: np.asarray(v) for k2, v in state.records.items()}
+        ci = np.asarray(state.contact_impulse)
+        contact = np.zeros_like(ci)
+        contact[np.asarray(state.particle_id)] = ci
+    result = Result(scene=scene, frames=out, stats=stats, error=error, records=records, contact_impulse=contact)
     if error and raise_on_error:
         raise SimulationUnstable(error, result)
     return result

@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from sphjax import impulse
 from sphjax.effects import PairContext, effects_for
 from sphjax.effects.walls import cut_fraction, wall_geometry
 from sphjax.integrate import courant_number, kick, kick_drift, predict
@@ -19,6 +20,9 @@ from sphjax.scene import CFL_MAX, Scene
 from sphjax.state import ParticleState, Status, mark_status, permute
 
 QUANTITIES = ("acceleration", "density_rate")
+
+# step_fn applies the effects' position shifts (see sphjax.effects.shifting.SUPPORT_FLAG)
+SUPPORTS_SHIFTING = True
 
 
 def compiler_options() -> dict:
@@ -76,6 +80,8 @@ class Simulation:
             step=jnp.zeros((), jnp.int32), status=jnp.zeros((), jnp.int32),
             bad_step=jnp.full((), -1, jnp.int32), bad_particle=jnp.full((), -1, jnp.int32),
             bad_status=jnp.zeros((), jnp.int32))
+        records, contact = impulse.initial_records(s, n, dt)
+        state = state.replace(records=records, contact_impulse=contact)
         if s.config.neighbours.reorder:
             state = permute(state, self.neighbours.cell_order(x))
         nbrs = self.neighbours.allocate(state.position, capacity_factor, volume=s.volume)
@@ -119,25 +125,15 @@ class Simulation:
         return out
 
     def _reduce_rates(self, pairs, pair_terms, n):
-        """Reduce the pair terms of all quantities of one pair set in one pass:
-        acceleration (P, D) and density rate (P,) contributions are packed into
-        (P, D + 1) columns.
+        """Reduce the pair terms of one pair set, quantity by quantity (packing them into
+        one (P, D + 1) reduction was measured slower on XLA:CPU).
 
         Returns:
           dict quantity -> (N, D) or (N,) sums, for the quantities that have pair terms.
         """
         dim = self.scene.dim
-        present = [q for q in QUANTITIES if pair_terms[q]]
-        if len(present) < 2:
-            return {q: self._reduce(pairs, pair_terms[q], n, (dim,) if q == "acceleration" else ())
-                    for q in present}
-        ends = []
-        for e in (0, 1):
-            acc = sum(c[e] for c in pair_terms["acceleration"])
-            drho = sum(c[e] for c in pair_terms["density_rate"])
-            ends.append(jnp.concatenate([acc, drho[:, None]], axis=1))
-        out = self._reduce(pairs, [tuple(ends)], n, (dim + 1,))
-        return {"acceleration": out[:, :dim], "density_rate": out[:, dim]}
+        return {q: self._reduce(pairs, pair_terms[q], n, (dim,) if q == "acceleration" else ())
+                for q in QUANTITIES if pair_terms[q]}
 
     def pair_contexts(self, params, fields, nbrs):
         """One :class:`PairContext` per stored pair set (the rows and the spill list)."""
@@ -159,8 +155,12 @@ class Simulation:
                 rho = rho / jnp.maximum(1.0 - cut_fraction(s, "density", walls[0]), 0.3)
         return rho
 
-    def rates_fn(self, params, position, velocity, density, mass, nbrs):
-        """Acceleration (N, D), density rate (N,), density and pressure (N,) at one state."""
+    def rates_fn(self, params, position, velocity, density, mass, nbrs, with_aux: bool = False):
+        """Acceleration (N, D), density rate (N,), density and pressure (N,) at one state.
+
+        With ``with_aux`` also a dict of by-products for recorders: ``walls`` (distance,
+        normal) and whatever per-particle extras the effects return (e.g. the walls'
+        per-body ``wall_acceleration``)."""
         s = self.scene
         n = position.shape[0]
         walls = self.walls_fn(params, position) if s.walls else None
@@ -173,22 +173,37 @@ class Simulation:
             contexts = self.pair_contexts(params, fields, nbrs)
         pair_terms = [{q: [] for q in QUANTITIES} for _ in contexts]
         particle_terms = {q: [] for q in QUANTITIES}
+        aux = {"walls": walls}
+        # the impulse record needs the walls' pair terms (the tangential pressure
+        # continuation) on their own too, to attribute every wall force to the walls
+        wall_pairs = [[] for _ in contexts] if (with_aux and s.has("impulse")) else None
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
-                for terms, (_, ctx) in zip(pair_terms, contexts):
+                for k, (terms, (_, ctx)) in enumerate(zip(pair_terms, contexts)):
                     for q, c in eff.pair(ctx).items():
                         terms[q].append(c)
+                        if wall_pairs is not None and eff.name == "walls" and q == "acceleration":
+                            wall_pairs[k].append(c)
                 for q, c in eff.particle(s, params, fields, walls).items():
-                    particle_terms[q].append(c)
+                    if q in particle_terms:
+                        particle_terms[q].append(c)
+                    else:
+                        aux[q] = c
         reduced = {}
         with jax.named_scope("reduce"):
             for terms, (pairs, _) in zip(pair_terms, contexts):
                 for q, v in self._reduce_rates(pairs, terms, n).items():
                     reduced[q] = reduced[q] + v if q in reduced else v
+        if wall_pairs is not None:
+            aux["wall_pair_acceleration"] = sum(
+                (self._reduce(pairs, terms, n, (s.dim,)) for terms, (pairs, _) in zip(wall_pairs, contexts) if terms),
+                jnp.zeros_like(position))
         acc = reduced.get("acceleration", jnp.zeros_like(position))
         drho = reduced.get("density_rate", jnp.zeros_like(density))
         acc = acc + sum(particle_terms["acceleration"], jnp.zeros_like(position))
         drho = drho + sum(particle_terms["density_rate"], jnp.zeros_like(density))
+        if with_aux:
+            return acc, drho, density, pressure, aux
         return acc, drho, density, pressure
 
     # ------------------------------------------------------------ stepping
@@ -220,16 +235,55 @@ class Simulation:
         with jax.named_scope("integrate"):
             v_pred, rho_pred = predict(v_half, rho_half, mid.acceleration, mid.density_rate, dt, evolve)
         with jax.named_scope("rates"):
-            acc, drho, rho_eval, _ = self.rates_fn(params, x, v_pred, rho_pred, mid.mass, nbrs)
+            acc, drho, rho_eval, p_eval, aux = self.rates_fn(params, x, v_pred, rho_pred, mid.mass, nbrs,
+                                                             with_aux=True)
         with jax.named_scope("integrate"):
             v, rho = kick(v_half, rho_half, acc, drho, dt, evolve)
         if not evolve:
             rho = rho_eval
         new = mid.replace(position=x, velocity=v, density=rho, acceleration=acc, density_rate=drho,
                           time=mid.time + dt, step=mid.step + 1)
+        if s.has("impulse"):
+            with jax.named_scope("effect.impulse"):
+                body_acc = impulse.body_accelerations(aux["wall_acceleration"], aux["wall_pair_acceleration"],
+                                                      aux["walls"][0])
+                records, contact = impulse.accumulate(s, mid.records, mid.contact_impulse, body_acc,
+                                                      x, mid.mass, p_eval, aux["walls"], new.time, dt)
+                new = new.replace(records=records, contact_impulse=contact)
+        if any(hasattr(eff, "shift_pair") for eff in self.effects):
+            with jax.named_scope("effect.shifting"):
+                new = self.shift_fn(params, new, nbrs)
         with jax.named_scope("status"):
             new = self.check(params, new, nbrs)
         return new, nbrs, {}
+
+    def shift_fn(self, params, state, nbrs):
+        """Apply the shifting effects' position updates after a step.
+
+        Each shifting effect gives per-pair terms (``shift_pair``, reduced like the
+        rates) and per-particle terms (``shift_particle``, the wall ghosts); their sum is
+        capped by the effect's ``limit``, wrapped through periodic boundaries and passed
+        through the wall constraints, so a shift can never carry a particle into a solid.
+        The neighbour list stays valid: the skin check sees the shifted positions.
+        """
+        s = self.scene
+        n = state.position.shape[0]
+        x = state.position
+        walls = self.walls_fn(params, x) if s.walls else None
+        fields = {"position": x, "velocity": state.velocity, "density": state.density, "mass": state.mass}
+        contexts = self.pair_contexts(params, fields, nbrs)
+        v = state.velocity
+        for eff in self.effects:
+            if not hasattr(eff, "shift_pair"):
+                continue
+            total = eff.shift_particle(s, params, fields, walls)
+            for pairs, ctx in contexts:
+                total = total + self._reduce(pairs, [eff.shift_pair(ctx)], n, (s.dim,))
+            x = x + eff.limit(s, total)
+        x = self._wrap(x)
+        for eff in self.effects:
+            x, v = eff.constrain(s, params, x, v, lambda p: self.walls_fn(params, p))
+        return state.replace(position=x, velocity=v)
 
     def check(self, params, state, nbrs):
         """Update the status bitmask: NaN, overflow, outside the domain, inside a solid, CFL."""

@@ -142,22 +142,4 @@ def test_unstable_run_stops_with_diagnostic_and_keeps_last_good_frame(tmp_path):
     assert ds.attrs["error"].startswith("unstable at step")
 
 
-def test_overflow_mid_run_recovers_with_identical_trajectory():
-    """Two blocks collide, so the pair count grows past a tight buffer mid-run; the host
-    re-allocates and re-runs from the last good state, and the trajectory equals that of
-    a run allocated large enough from the start."""
-    raw = {"name": "collide", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.4, 0.2]},
-           "fluid": [{"region": {"type": "box", "lower": [0.05, 0.05], "upper": [0.15, 0.15]},
-                      "initial": {"type": "rest", "velocity": [1.0, 0.0]}},
-                     {"region": {"type": "box", "lower": [0.17, 0.05], "upper": [0.27, 0.15]},
-                      "initial": {"type": "rest", "velocity": [-1.0, 0.0]}}],
-           "particles": {"spacing": 0.005}, "eos": {"max_speed": 2.0},
-           "effects": ["pressure", "viscosity.artificial", "walls"],
-           "solver": {"t_end": 0.04, "frame_interval": 0.005, "chunk_frames": 1}}
-    scene = sphjax.build_scene(sphjax.parse_config(raw))
-    tight = sphjax.run(scene, capacity_factor=1.0)
-    roomy = sphjax.run(scene, capacity_factor=3.0)
-    assert tight.stats["reallocations"] >= 1 and roomy.stats["reallocations"] == 0
-    assert all(t > 0 for t in tight.stats["reallocated_at"])          # mid-run, not at the start
-    assert np.abs(tight.frames["position"] - roomy.frames["position"]).max() <= 1e-10
-    assert np.all(tight.frames["status"] == 0)
+# The overflow-recovery test moved to tests/stability/test_overflow_recovery.py (issue 5).

@@ -3,6 +3,7 @@ from sphjax.effects.base import Effect, PairContext
 from sphjax.effects.damping import DampingZone
 from sphjax.effects.density import Continuity, DensityDiffusion
 from sphjax.effects.gravity import Gravity
+from sphjax.effects.impulse import ImpulseRecord
 from sphjax.effects.pressure import Pressure
 from sphjax.effects.shifting import ParticleShifting
 from sphjax.effects.viscosity import ArtificialViscosity, LaminarViscosity
@@ -18,6 +19,7 @@ REGISTRY = {
     "walls": Walls(),
     "damping": DampingZone(),
     "shifting": ParticleShifting(),
+    "impulse": ImpulseRecord(),
 }
 
 

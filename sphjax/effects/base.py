@@ -8,9 +8,6 @@ from functools import cached_property
 import jax
 import jax.numpy as jnp
 
-# per-particle fields gathered together in one packed gather per pair end
-PACKED_FIELDS = ("position", "velocity", "density", "pressure", "mass")
-
 
 class PairContext:
     """Per-pair quantities gathered once and shared by all pair effects.
@@ -43,19 +40,10 @@ class PairContext:
             j = j.reshape(-1)
             mask = mask.reshape(-1)
         self.i, self.j, self.mask = i, j, mask
-        # one packed gather per pair end for the floating-point per-particle fields
-        names = [f for f in PACKED_FIELDS if f in fields and fields[f].dtype == x.dtype]
-        cols = [fields[f].reshape(n, -1) for f in names]
-        widths = [c.shape[1] for c in cols]
-        packed = jnp.concatenate(cols, axis=1) if len(cols) > 1 else cols[0]
-        ends = (self._end_i(packed), packed[j])
+        # one gather per field and pair end (packing the fields into one gather was
+        # measured slower on XLA:CPU: the packed columns are read with a stride)
         self._ends = {}
-        start = 0
-        for f, w in zip(names, widths):
-            shape = fields[f].shape[1:]
-            self._ends[f] = tuple(e[:, start:start + w].reshape((-1,) + shape) for e in ends)
-            start += w
-        xi, xj = self._ends["position"]
+        xi, xj = self.gather("position")
         self.dx = jax.vmap(displacement)(xi, xj)
         # explicit component sum: XLA:CPU handles a reduction over a size-D axis poorly
         r2 = self.dx[:, 0] * self.dx[:, 0]

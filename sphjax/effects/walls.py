@@ -324,6 +324,19 @@ class Walls(Effect):
         d, n = walls                                   # (N, B), (N, B, D)
         if d.shape[1] == 0:
             return {}
+        acc_b, drho = self.body_terms(scene, params, fields, walls)
+        out = {"acceleration": jnp.sum(acc_b, axis=1)}
+        if scene.density_method == "continuity":
+            out["density_rate"] = drho
+        if scene.has("impulse"):
+            out["wall_acceleration"] = acc_b           # per body, for the impulse record
+        return out
+
+    def body_terms(self, scene, params, fields, walls):
+        """Acceleration of each particle due to each wall body (N, B, D), m/s^2, and the
+        total wall density rate (N,), kg/m^3/s.  Box-corner corrections go to the body
+        whose normal they act along, so the bodies' sum is the particle's wall term."""
+        d, n = walls
         rho, p, v, m = fields["density"], fields["pressure"], fields["velocity"], fields["mass"]
         corners = corner_pairs(scene)
         sums = _Sums(ghost_tables(scene, "pressure"), d, corners)
@@ -332,38 +345,40 @@ class Walls(Effect):
         vn = jnp.einsum("nbd,nd->nb", n, v)
         c_p = (-2.0 * m * p / rho**2)[:, None]
         c_g = (m / rho)[:, None]
-        acc = jnp.zeros_like(v)
+        acc = jnp.zeros_like(n)                        # (N, B, D)
         drho = jnp.zeros_like(rho)
         if scene.has("pressure"):
-            const = jnp.einsum("nb,nbd->nd", c_p * sums.row("Fs"), n)
-            hydro = jnp.einsum("nb,nbd->nd", c_g * gn * sums.row("Fss"), n)
+            const_mag = c_p * sums.row("Fs")                                   # (N, B)
+            hydro_mag = c_g * gn * sums.row("Fss")
             for c, (b1, b2) in enumerate(corners):
                 g1, g2 = gn[:, b1], gn[:, b2]
                 q = lambda key: sums.corner(key, c)
-                const = const - c_p * (q("Fs1")[:, None] * n[:, b1] + q("Fs2")[:, None] * n[:, b2])
-                hydro = hydro - c_g * ((g1 * q("Fs1s1") + g2 * q("Fs1s2"))[:, None] * n[:, b1]
-                                       + (g1 * q("Fs1s2") + g2 * q("Fs2s2"))[:, None] * n[:, b2])
+                const_mag = const_mag.at[:, b1].add(-c_p[:, 0] * q("Fs1")).at[:, b2].add(-c_p[:, 0] * q("Fs2"))
+                hydro_mag = (hydro_mag.at[:, b1].add(-c_g[:, 0] * (g1 * q("Fs1s1") + g2 * q("Fs1s2")))
+                             .at[:, b2].add(-c_g[:, 0] * (g1 * q("Fs1s2") + g2 * q("Fs2s2"))))
+            const = const_mag[..., None] * n                                   # (N, B, D)
             # the tangential gain (see ``pair``) acts on the fluid's symmetric pressure
             # acceleration plus these constant terms, which cancel its wall-normal part
             gain = _tangential_gain(scene, params, fields)
-            acc = acc + const + hydro + jnp.einsum("nij,nj->ni", gain, const)
+            acc = acc + const + hydro_mag[..., None] * n + jnp.einsum("nij,nbj->nbi", gain, const)
         if scene.density_method == "continuity":
             drho = drho + 2.0 * m * jnp.sum(vn * sums.row("Fs"), axis=1)
         if scene.has("viscosity.artificial"):
             h, c0 = scene.smoothing_length, scene.sound_speed
             alpha = scene.config.artificial_viscosity.alpha
             mag = (2.0 * alpha * c0 * h * m / rho)[:, None] * jnp.minimum(vn, 0.0) * sums.row("Fss_eta")
-            acc = acc + jnp.einsum("nb,nbd->nd", mag, n)
+            acc = acc + mag[..., None] * n
         if scene.has("viscosity.laminar"):
             vs = _Sums(ghost_tables(scene, "viscosity"), d, corners)
-            coef = (4.0 * scene.config.material.viscosity * m / rho)[:, None] * vs.row("F_eta")
+            nu4 = 4.0 * scene.config.material.viscosity * m / rho
+            coef = nu4[:, None] * vs.row("F_eta")                              # (N, B)
             if scene.config.walls.no_slip:
-                total = jnp.sum(coef, axis=1)
-                for c in range(len(corners)):
-                    total = total - (4.0 * scene.config.material.viscosity * m / rho) * vs.corner("F_eta", c)
-                acc = acc + total[:, None] * v
+                for c, (b1, b2) in enumerate(corners):    # the corner quadrant, half to each wall
+                    half = 0.5 * nu4 * vs.corner("F_eta", c)
+                    coef = coef.at[:, b1].add(-half).at[:, b2].add(-half)
+                acc = acc + coef[..., None] * v[:, None, :]
             else:
-                acc = acc + jnp.einsum("nb,nbd->nd", coef * vn, n)
+                acc = acc + (coef * vn)[..., None] * n
         if scene.has("density_diffusion.molteni"):
             eos = scene.eos
             k = (2.0 * scene.config.density_diffusion.delta * scene.smoothing_length * eos.sound_speed
@@ -372,10 +387,7 @@ class Walls(Effect):
             for c, (b1, b2) in enumerate(corners):
                 rate = rate - gn[:, b1] * sums.corner("Fs1_eta", c) - gn[:, b2] * sums.corner("Fs2_eta", c)
             drho = drho + k * rate
-        out = {"acceleration": acc}
-        if scene.density_method == "continuity":
-            out["density_rate"] = drho
-        return out
+        return acc, drho
 
     def constrain(self, scene, params, position, velocity, walls_fn):
         margin = PROJECTION_MARGIN * scene.spacing

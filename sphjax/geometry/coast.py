@@ -26,6 +26,9 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
     Returns:
       (grid, lower, upper): the GridSDF and the domain corners (D,) in m.
     """
+    from sphjax.config import resolve_data_path
+    coast = coast.model_copy(update={k: resolve_data_path(getattr(coast, k))
+                                     for k in ("mesh", "raster", "profile") if getattr(coast, k)})
     h = coast.sdf_spacing or spacing
     scale = np.broadcast_to(np.asarray(coast.scale, float), (3,))
     offset = np.zeros(dim) if coast.offset is None else np.asarray(coast.offset, float)

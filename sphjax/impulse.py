@@ -1,0 +1,306 @@
+"""The shore-impulse record: every impulse the fluid deals to every solid, accumulated
+inside the jitted step (so it is differentiable and costs no host round trips).
+
+At each step the force a fluid particle exerts on wall body b is equal and opposite to
+the wall force it feels, F_ib = -m_i a_ib (the per-body split of the ``walls`` effect's
+acceleration); F_ib dt is accumulated
+
+* per particle of contact (the normal impulse each particle dealt to each part),
+* into bins on the solid's surface, located by the contact point x_i - d_ib n_ib:
+  in 2D along x for the coast and solids (the shore's arc length is given as a
+  coordinate of the output) and along the wall for vertical domain walls; in 3D on a
+  plan-view (x, y) grid (vertical domain walls: on their own plane),
+* per part: each wall body is a part (the coast, each named solid, each domain face).
+
+Also kept: the total impulse vector and the peak total force (with its time) of each
+part, and the peak wall pressure per bin (the largest pressure of a particle within h
+of the wall).  Units: N s for impulses, N for forces, Pa for pressures (per metre of
+span in 2D).
+
+The record lives in ``ParticleState.records`` (bins, totals, peaks) and
+``ParticleState.contact_impulse`` (per particle, permuted with the particles); both
+are empty unless the scene lists the ``impulse`` effect, so scenes that do not record
+compile none of this.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class PartGrid:
+    """Bins of one part: ``axes`` (1 or 2 coordinate axes), ``lower`` corner, ``size`` of a
+    bin and ``shape`` (bins per axis), all static."""
+
+    name: str
+    axes: tuple
+    lower: tuple
+    size: float
+    shape: tuple
+
+    @property
+    def n_bins(self) -> int:
+        return int(np.prod(self.shape))
+
+    def centres(self, k: int) -> np.ndarray:
+        return self.lower[k] + self.size * (np.arange(self.shape[k]) + 0.5)
+
+
+def bin_axes(scene, body) -> tuple:
+    """Coordinate axes along which a body's surface is binned."""
+    dim = scene.dim
+    if body.kind == "plane" and body.axis != dim - 1:
+        # a vertical domain wall: bin on its own plane
+        return tuple(a for a in range(dim) if a != body.axis)
+    return tuple(range(dim - 1))                     # plan view: x (2D), (x, y) (3D)
+
+
+def layout(scene) -> tuple:
+    """One :class:`PartGrid` per wall body, in ``scene.walls`` order."""
+    conf = scene.config.impulse
+    size = conf.bin_size or 4.0 * scene.spacing
+    lo, hi = np.asarray(scene.lower, float), np.asarray(scene.upper, float)
+    parts = []
+    for body in scene.walls:
+        axes = bin_axes(scene, body)
+        shape = tuple(max(int(math.ceil((hi[a] - lo[a]) / size - 1e-9)), 1) for a in axes)
+        parts.append(PartGrid(body.name, axes, tuple(float(lo[a]) for a in axes), float(size), shape))
+    return tuple(parts)
+
+
+def initial_records(scene, n_particles: int, dtype) -> tuple[dict, object]:
+    """Zeroed (records, contact_impulse) for a scene (empty if it does not record)."""
+    if not scene.has("impulse"):
+        return {}, {}
+    parts = layout(scene)
+    nb = max(p.n_bins for p in parts)
+    n_parts, dim = len(parts), scene.dim
+    z = lambda *shape: jnp.zeros(shape, dtype)
+    records = {
+        "impulse": z(n_parts, nb, dim),            # sum F dt per bin, N s
+        "normal_impulse": z(n_parts, nb),           # sum (F . -n) dt per bin, N s
+        "peak_pressure": z(n_parts, nb),            # max wall pressure per bin, Pa
+        "peak_bin_force": z(n_parts, nb),           # max normal force per bin, N
+        "total_impulse": z(n_parts, dim),           # N s
+        "peak_force": z(n_parts),                   # max |sum F| over time, N
+        "peak_force_time": z(n_parts),              # s
+    }
+    return records, z(n_particles, n_parts)
+
+
+def _bin_index(parts, contact):
+    """Flat bin index (N, B) of contact points (N, B, D); clipped to each part's grid."""
+    cols = []
+    for b, p in enumerate(parts):
+        flat = jnp.zeros(contact.shape[0], jnp.int32)
+        for k, a in enumerate(p.axes):
+            i = jnp.floor((contact[:, b, a] - p.lower[k]) / p.size).astype(jnp.int32)
+            i = jnp.clip(i, 0, p.shape[k] - 1)
+            flat = flat * p.shape[k] + i
+        cols.append(flat)
+    return jnp.stack(cols, axis=1)
+
+
+def body_accelerations(particle_part, pair_part, distance):
+    """Per-body wall acceleration (N, B, D): the walls' per-particle terms, split by body,
+    plus their pair terms (the tangential pressure continuation, which has no per-body
+    split), given to each particle's nearest body."""
+    nearest = jax.nn.one_hot(jnp.argmin(distance, axis=1), distance.shape[1], dtype=pair_part.dtype)
+    return particle_part + nearest[..., None] * pair_part[:, None, :]
+
+
+def accumulate(scene, records, contact_impulse, body_acc, position, mass, pressure, walls, time, dt):
+    """Add one step's wall impulses.
+
+    Args:
+      records, contact_impulse: the running record (see :func:`initial_records`).
+      body_acc: (N, B, D) acceleration of each particle due to each wall body, m/s^2.
+      position (N, D), mass (N,), pressure (N,): the state the forces were evaluated at.
+      walls: (distance (N, B), normal (N, B, D)) at that state.
+      time: the time of that state, s.  dt: step, s.
+
+    Returns:
+      (records, contact_impulse) updated.
+    """
+    parts = layout(scene)
+    d, n = walls
+    n_parts = len(parts)
+    nb = records["impulse"].shape[1]
+    force = -mass[:, None, None] * body_acc                     # (N, B, D) on the body
+    normal = -jnp.sum(force * n, axis=-1)                       # (N, B), > 0 pushing into the body
+    contact = position[:, None, :] - d[..., None] * n
+    seg = (_bin_index(parts, contact) + nb * jnp.arange(n_parts)[None, :]).reshape(-1)
+    total = n_parts * nb
+    dim = scene.dim
+    bin_force = jax.ops.segment_sum(force.reshape(-1, dim), seg, total).reshape(n_parts, nb, dim)
+    bin_normal = jax.ops.segment_sum(normal.reshape(-1), seg, total).reshape(n_parts, nb)
+    near = d < scene.smoothing_length
+    wall_p = jnp.where(near, pressure[:, None], 0.0).reshape(-1)
+    bin_p = jax.ops.segment_max(wall_p, seg, total).reshape(n_parts, nb)
+    part_force = jnp.sum(force, axis=0)                         # (B, D)
+    mag = jnp.sqrt(jnp.sum(part_force**2, axis=-1))
+    new_peak = mag > records["peak_force"]
+    out = {
+        "impulse": records["impulse"] + dt * bin_force,
+        "normal_impulse": records["normal_impulse"] + dt * bin_normal,
+        "peak_pressure": jnp.maximum(records["peak_pressure"], bin_p),
+        "peak_bin_force": jnp.maximum(records["peak_bin_force"], bin_normal),
+        "total_impulse": records["total_impulse"] + dt * part_force,
+        "peak_force": jnp.where(new_peak, mag, records["peak_force"]),
+        "peak_force_time": jnp.where(new_peak, time, records["peak_force_time"]),
+    }
+    return out, contact_impulse + dt * normal
+
+
+# ------------------------------------------------------------------ losses (differentiable)
+def part_index(scene, name: str) -> int:
+    names = [b.name for b in scene.walls]
+    if name not in names:
+        raise KeyError(f"impulse: no wall part named {name!r}; parts are {', '.join(names)}")
+    return names.index(name)
+
+
+def shore_name(scene) -> str:
+    """The protected part: ``impulse.shore``, else the coast, else an error."""
+    conf = scene.config.impulse
+    if conf.shore:
+        return conf.shore
+    if scene.config.coast is not None:
+        return scene.config.coast.name
+    raise KeyError("impulse.shore: name the protected part (a coast or solid name, or domain.upper.0, ...)")
+
+
+def protected_mask(scene, part: str) -> np.ndarray:
+    """(bins,) 1 for the bins of ``part`` whose centres lie in ``impulse.protected``
+    (all bins if it is not given), 0 elsewhere; padded to the record's bin count."""
+    parts = layout(scene)
+    p = parts[part_index(scene, part)]
+    nb = max(q.n_bins for q in parts)
+    mask = np.zeros(nb)
+    grid = np.meshgrid(*[p.centres(k) for k in range(len(p.axes))], indexing="ij")
+    inside = np.ones(p.shape, bool)
+    prot = scene.config.impulse.protected
+    if prot is not None:
+        for k, a in enumerate(p.axes):
+            if a < len(prot.lower):
+                inside &= (grid[k] >= prot.lower[a]) & (grid[k] <= prot.upper[a])
+    mask[: p.n_bins] = inside.reshape(-1)
+    return mask
+
+
+def shore_impulse(scene, records, kind: str = "total", part: str | None = None):
+    """Scalar loss from a record: ``total`` (sum of the normal impulse over the part),
+    ``peak`` (its largest bin, a log-sum-exp soft maximum at 1 % of the peak), or
+    ``protected`` (sum over the ``impulse.protected`` stretch).  N s."""
+    part = part or shore_name(scene)
+    k = part_index(scene, part)
+    bins = records["normal_impulse"][k]
+    if kind == "total":
+        return jnp.sum(bins)
+    if kind == "protected":
+        return jnp.sum(bins * jnp.asarray(protected_mask(scene, part), bins.dtype))
+    if kind == "peak":
+        nbins = layout(scene)[k].n_bins
+        mask = (protected_mask(scene, part) if scene.config.impulse.protected is not None
+                else np.pad(np.ones(nbins), (0, bins.shape[0] - nbins)))
+        z = jnp.where(jnp.asarray(mask) > 0, bins, -jnp.inf)
+        # soft maximum at a temperature of 1 % of the peak: above the true peak by at
+        # most 0.01 ln(bins) of it, and smooth in the parameters
+        tau = 0.01 * jax.lax.stop_gradient(jnp.maximum(jnp.max(jnp.abs(jnp.where(mask > 0, bins, 0.0))), 1e-12))
+        return tau * jax.nn.logsumexp(z / tau)
+    raise ValueError(f"impulse loss kind {kind!r}: use total, peak or protected")
+
+
+# ------------------------------------------------------------------ output
+def to_dataset(scene, records, contact_impulse=None, particle_id=None):
+    """The record as an xarray Dataset (coordinates in m), for ``impulse.nc``.
+
+    Per part ``<p>``: ``<p>_impulse(<p>_u[, <p>_v], dim)``, ``<p>_normal_impulse``,
+    ``<p>_peak_pressure``, ``<p>_peak_force_bin``; and over parts: ``total_impulse(part, dim)``,
+    ``peak_force(part)``, ``peak_force_time(part)``; ``contact_impulse(particle, part)`` if given.
+    """
+    import xarray as xr
+
+    parts = layout(scene)
+    dims = ["x", "y", "z"][: scene.dim]
+    rec = {k: np.asarray(v) for k, v in records.items()}
+    ds = xr.Dataset(coords={"part": ("part", [p.name for p in parts]), "dim": ("dim", dims)})
+    for k, p in enumerate(parts):
+        key = p.name.replace(".", "_")
+        bdims = [f"{key}_{dims[a]}" for a in p.axes]
+        for bd, kk in zip(bdims, range(len(p.axes))):
+            ds.coords[bd] = (bd, p.centres(kk), {"units": "m", "long_name": f"bin centre along {dims[p.axes[kk]]}"})
+        nbins = p.n_bins
+        def put(name, arr, units, long, extra=()):
+            ds[f"{key}_{name}"] = xr.Variable(bdims + list(extra), arr[:nbins].reshape(p.shape + arr.shape[1:]),
+                                              {"units": units, "long_name": f"{long} on {p.name}"})
+        put("impulse", rec["impulse"][k], "N s", "impulse vector per bin", ["dim"])
+        put("normal_impulse", rec["normal_impulse"][k], "N s", "normal impulse per bin (into the solid)")
+        put("peak_pressure", rec["peak_pressure"][k], "Pa", "peak wall pressure per bin")
+        put("peak_bin_force", rec["peak_bin_force"][k], "N", "peak normal force per bin")
+    ds["total_impulse"] = xr.Variable(("part", "dim"), rec["total_impulse"], {"units": "N s"})
+    ds["peak_force"] = xr.Variable(("part",), rec["peak_force"], {"units": "N", "long_name": "peak |total force|"})
+    ds["peak_force_time"] = xr.Variable(("part",), rec["peak_force_time"], {"units": "s"})
+    if contact_impulse is not None:
+        ci = np.asarray(contact_impulse)
+        if particle_id is not None:
+            out = np.zeros_like(ci)
+            out[np.asarray(particle_id)] = ci
+            ci = out
+        ds["contact_impulse"] = xr.Variable(("particle", "part"), ci,
+                                            {"units": "N s", "long_name": "normal impulse dealt by each particle"})
+    # the shore's arc length along its bins (2D coasts: s(x) of the profile)
+    if scene.dim == 2 and scene.grids:
+        for name, grid in scene.grids.items():
+            if name not in [p.name for p in parts]:
+                continue
+            key = name.replace(".", "_")
+            xs = ds[f"{key}_x"].values
+            zs = np.array([_surface_height(grid, x) for x in xs])
+            s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(zs)))])
+            ds.coords[f"{key}_arc_length"] = (f"{key}_x", s, {"units": "m", "long_name": "arc length along the shore"})
+            ds.coords[f"{key}_surface_z"] = (f"{key}_x", zs, {"units": "m", "long_name": "shore height"})
+    ds.attrs["shore"] = _safe_shore(scene)
+    ds.attrs["title"] = f"sphjax shore-impulse record of scene {scene.name}"
+    return ds
+
+
+def _safe_shore(scene):
+    try:
+        return shore_name(scene)
+    except KeyError:
+        return ""
+
+
+def _surface_height(grid, x):
+    """Highest z where the 2D grid SDF column at x changes sign (the ground surface)."""
+    vals = np.asarray(grid.values)
+    ix = int(np.clip(round((x - grid.origin[0]) / grid.spacing[0]), 0, vals.shape[0] - 1))
+    col = vals[ix]
+    zs = grid.origin[1] + grid.spacing[1] * np.arange(col.size)
+    inside = np.nonzero(col < 0)[0]
+    if inside.size == 0:
+        return float(zs[0])
+    k = inside[-1]
+    if k + 1 < col.size:
+        t = col[k] / (col[k] - col[k + 1])
+        return float(zs[k] + t * (zs[k + 1] - zs[k]))
+    return float(zs[k])
+
+
+def summary(scene, records) -> str:
+    """A few lines: total and peak impulse per part."""
+    rec = {k: np.asarray(v) for k, v in records.items()}
+    lines = []
+    for k, b in enumerate(scene.walls):
+        tot = rec["normal_impulse"][k].sum()
+        if tot == 0 and rec["peak_force"][k] == 0:
+            continue
+        lines.append(f"impulse {b.name:<16} normal {tot:10.4g} N s, peak bin {rec['normal_impulse'][k].max():9.4g} N s, "
+                     f"peak force {rec['peak_force'][k]:9.4g} N at t = {rec['peak_force_time'][k]:.3g} s")
+    return "\n".join(lines)

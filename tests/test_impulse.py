@@ -1,0 +1,143 @@
+"""The shore-impulse record against momentum balance and hydrostatics.
+
+Newton's third law makes the record checkable without a reference: the impulse the
+fluid deals to all walls equals M g T - (P(T) - P(0)), exactly for a scheme whose
+internal forces cancel; a tank at rest pushes its weight into the floor and
+rho g H^2 / 2 (per metre) into each side wall."""
+import jax
+import numpy as np
+import pytest
+import xarray as xr
+
+import sphjax
+from sphjax import impulse
+from sphjax.cli import main as cli_main
+from sphjax.simulate import build
+
+from conftest import A, dam_break_dict
+
+EFFECTS = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.fourtakas", "walls", "impulse"]
+H = 0.4        # tank depth, m
+
+
+def tank_dict(t_end=0.3, **over):
+    raw = {
+        "name": "impulse_tank", "dim": 2,
+        "domain": {"lower": [0.0, 0.0], "upper": [0.8, 0.5]},
+        "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.8, H]},
+                   "lattice": "square", "initial": {"type": "hydrostatic"}}],
+        "particles": {"spacing": 0.02, "hdx": 2.0},
+        "kernels": {"default": "wendland_c2"},
+        "effects": EFFECTS, "gravity": [0.0, -9.81],
+        "impulse": {"bin_size": 0.1},
+        "solver": {"t_end": t_end, "frame_interval": t_end / 2},
+    }
+    raw.update(over)
+    return raw
+
+
+@pytest.fixture(scope="module")
+def tank():
+    scene = sphjax.build_scene(sphjax.parse_config(tank_dict()))
+    return scene, sphjax.run(scene)
+
+
+def _balance(scene, result):
+    """(sum of wall impulses, M g T - dP) in N s per metre."""
+    T = result.frames["time"][-1]
+    m = scene.mass
+    dp = m * (result.frames["velocity"][-1].sum(0) - result.frames["velocity"][0].sum(0))
+    return result.records["total_impulse"].sum(0), m * scene.n_particles * scene.gravity * T - dp
+
+
+def test_impulse_on_all_walls_balances_the_fluid_momentum(tank):
+    scene, result = tank
+    total, expected = _balance(scene, result)
+    weight_impulse = abs(expected[1])
+    assert np.abs(total - expected).max() < 1e-3 * weight_impulse
+
+
+def test_tank_at_rest_pushes_its_weight_into_the_floor_and_rho_g_h2_over_2_into_the_sides(tank):
+    scene, result = tank
+    T = result.frames["time"][-1]
+    rho, g = scene.eos.rest_density, 9.81
+    rec = result.records
+    names = [b.name for b in scene.walls]
+    floor = rec["normal_impulse"][names.index("domain.lower.1")]
+    weight = scene.mass * scene.n_particles * g * T
+    assert floor.sum() == pytest.approx(weight, rel=0.01)
+    # interior floor bins carry rho g H (bin width) T each
+    bins = floor[: impulse.layout(scene)[names.index("domain.lower.1")].n_bins]
+    assert np.allclose(bins[1:-1], rho * g * H * 0.1 * T, rtol=0.03)
+    side = rho * g * H**2 / 2 * T
+    for wall in ("domain.lower.0", "domain.upper.0"):
+        assert rec["normal_impulse"][names.index(wall)].sum() == pytest.approx(side, rel=0.05)
+    assert rec["normal_impulse"][names.index("domain.upper.1")].sum() == 0.0     # the lid is dry
+    # peak wall pressure in the lowest side-wall bin: hydrostatic rho g (H - z) at the
+    # particles within h of the wall, z >= dx/2
+    lowest = rec["peak_pressure"][names.index("domain.lower.0")][0]
+    assert lowest == pytest.approx(rho * g * (H - 0.01), rel=0.06)
+
+
+def test_contact_impulse_per_particle_sums_to_the_bins(tank):
+    scene, result = tank
+    per_particle = result.contact_impulse.sum(0)
+    np.testing.assert_allclose(per_particle, result.records["normal_impulse"].sum(1), rtol=1e-4, atol=1e-3)
+
+
+def test_dam_break_impact_balances_momentum():
+    """A violent impact on the far wall: the record still closes the momentum balance
+    (to 1 %: the projection safety net at the walls does not conserve momentum)."""
+    scene = sphjax.build_scene(sphjax.parse_config(dam_break_dict(
+        spacing=0.0057, t_end=0.25, frame=0.125,
+        effects=["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"])))
+    result = sphjax.run(scene)
+    total, expected = _balance(scene, result)
+    assert np.abs(total - expected).max() < 0.01 * np.abs(expected).max()
+    names = [b.name for b in scene.walls]
+    far = result.records["normal_impulse"][names.index("domain.upper.0")].sum()
+    assert far > 0.0                                                        # the surge hit it
+    assert result.records["peak_force_time"][names.index("domain.upper.0")] > 2 * A / np.sqrt(2 * 9.81 * 2 * A)
+
+
+def test_record_is_absent_unless_listed():
+    scene = sphjax.build_scene(sphjax.parse_config(tank_dict(effects=EFFECTS[:-1])))
+    sim = build(scene)
+    params, state, nbrs = sim.init()
+    assert state.records == {} and state.contact_impulse == {}
+    text = jax.jit(sim.step_fn).lower(params, state, nbrs).as_text(debug_info=True)
+    assert "effect.impulse" not in text
+
+
+def test_impulse_needs_walls():
+    with pytest.raises(Exception, match="impulse record needs the walls"):
+        sphjax.parse_config(tank_dict(effects=["gravity", "pressure", "impulse"]))
+
+
+def test_cli_writes_impulse_nc_in_metres(tmp_path):
+    import yaml
+    cfg = tmp_path / "tank.yaml"
+    cfg.write_text(yaml.safe_dump(tank_dict(t_end=0.05)))
+    out = tmp_path / "run"
+    assert cli_main(["run", str(cfg), "--out", str(out), "--no-progress"]) == 0
+    ds = xr.open_dataset(out / "impulse.nc")
+    assert ds["domain_lower_1_x"].attrs["units"] == "m"
+    np.testing.assert_allclose(ds["domain_lower_1_x"].values, 0.05 + 0.1 * np.arange(8))
+    assert ds["domain_lower_1_normal_impulse"].attrs["units"] == "N s"
+    assert float(ds["domain_lower_1_normal_impulse"].sum()) > 0
+    assert set(ds["part"].values) == {"domain.lower.0", "domain.upper.0", "domain.lower.1", "domain.upper.1"}
+
+
+def test_losses_total_peak_and_protected(tank):
+    scene, result = tank
+    prot = scene.config.model_copy(update={"impulse": sphjax.config.Impulse(
+        bin_size=0.1, shore="domain.lower.1", protected=sphjax.config.Protected(lower=[0.2], upper=[0.4]))})
+    s2 = sphjax.build_scene(prot)
+    rec = {k: np.asarray(v) for k, v in result.records.items()}
+    floor = rec["normal_impulse"][[b.name for b in s2.walls].index("domain.lower.1")]
+    assert float(impulse.shore_impulse(s2, rec, "total")) == pytest.approx(floor.sum(), rel=1e-6)
+    assert float(impulse.shore_impulse(s2, rec, "protected")) == pytest.approx(floor[2:4].sum(), rel=1e-6)
+    peak = float(impulse.shore_impulse(s2, rec, "peak"))
+    assert floor[2:4].max() <= peak <= floor[2:4].max() * 1.02 + 1e-9
+    with pytest.raises(KeyError, match="no wall part named 'pier'"):
+        impulse.part_index(s2, "pier")
