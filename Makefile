@@ -12,8 +12,9 @@ $(BIN)/sphjax: pyproject.toml
 .PHONY: install demo test bench
 install: $(BIN)/sphjax
 
+# the main job: a 3D tsunami onto the bundled bay coast, with and without its breakwater
 demo: install
-	$(BIN)/sphjax run configs/dam_break_2d.yaml --out runs/demo_dam_break_2d --force
+	$(BIN)/sphjax compare configs/tsunami_coast_3d.yaml --without breakwater --out runs/demo --force
 
 test: install
 	$(BIN)/python -m pytest -n 2 -q

@@ -15,7 +15,7 @@ fluid:
     initial: {type: taylor_green, speed: 1.0, length: 1.0}
 particles: {spacing: 0.02, hdx: 1.0}                    # L/dx = 50
 material: {rest_density: 1.0, viscosity: 0.01}
-eos: {type: linear, sound_speed: 10.0}                   # c0 = 10 U
+eos: {type: linear, sound_speed: 10.0, allow_tension: true}                # c0 = 10 U
 kernels: {default: quintic_spline}
 density: {method: continuity}
 effects: [pressure, viscosity.laminar, density_diffusion.molteni, shifting]

@@ -67,14 +67,139 @@ def cmd_run(args) -> int:
 
 def cmd_plot(args) -> int:
     from sphjax.config import ConfigError
-    from sphjax.plot import animate, snapshot
+    from sphjax.plot import animate, impulse_heatmap, snapshot
     try:
+        if args.field == "impulse":
+            out = impulse_heatmap(args.run_dir, None, args.out)
+            print(f"wrote {out}")
+            return 0
         out = (animate(args.run_dir, args.field, args.out) if args.animate
                else snapshot(args.run_dir, args.field, args.time, args.out))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_optimize(args) -> int:
+    from sphjax import design
+    from sphjax.config import ConfigError
+    try:
+        study = design.load_study(args.config, args.set)
+        out = Path(args.out or f"runs/design_{Path(args.config).stem}")
+        if out.exists() and not (args.resume or args.force):
+            raise ConfigError(f"study directory {str(out)!r} already exists; continue it with --resume, "
+                              "replace it with --force or choose another with --out")
+        if args.force and out.exists() and not args.resume:
+            shutil.rmtree(out)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    s = study.scene
+    print(f"design study {Path(args.config).name}: scene {s.name}, {s.n_particles} particles, "
+          f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
+          f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s)")
+    try:
+        summary = design.run_study(study, out, resume=args.resume, progress=not args.no_progress,
+                                   iterations=args.iterations)
+    except (RuntimeError, ConfigError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    fig = design.comparison_figure(study, summary, out / "impulse_comparison.png")
+    print(f"shore impulse: initial {summary['initial_impulse']:.5g} N s, best {summary['best_impulse']:.5g} N s "
+          f"(iteration {summary['best_iteration']}, ratio {summary['ratio']:.3f})")
+    print(f"best design: {summary['best_params']}")
+    print(f"wrote {out / 'design.nc'}, {out / 'best_design.yaml'} and {fig}")
+    return 0
+
+
+def _run_into(scene, out: Path, progress: bool):
+    """Run a scene into ``out`` (result.nc, impulse.nc, config.yaml, summary.txt), atomically."""
+    from sphjax.io import write_netcdf
+    from sphjax.runner import SimulationUnstable, run
+    code = 0
+    try:
+        result = run(scene, progress=progress)
+    except SimulationUnstable as e:
+        print(f"error: {e}", file=sys.stderr)
+        result, code = e.result, 3
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write_netcdf(result.to_xarray(), tmp / "result.nc")
+        imp = result.impulse_dataset()
+        if imp is not None:
+            write_netcdf(imp, tmp / "impulse.nc")
+        (tmp / "config.yaml").write_text(yaml.safe_dump(scene.config.model_dump(mode="json"), sort_keys=False))
+        (tmp / "summary.txt").write_text(result.summary() + "\n")
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    return result, code
+
+
+def cmd_compare(args) -> int:
+    """Run a scene with and without a structure and compare the shore impulse."""
+    from sphjax import impulse
+    from sphjax.config import ConfigError, load_config, parse_config
+    from sphjax.plot import impulse_heatmap, snapshot
+    from sphjax.scene import build_scene
+    try:
+        conf = load_config(args.config, args.set)
+        names = [s.name for s in conf.solids]
+        if args.without not in names:
+            raise ConfigError(f"--without {args.without!r}: the scene has no solid of that name (solids: "
+                              f"{', '.join(names) or 'none'})")
+        if "impulse" not in conf.effects:
+            raise ConfigError(f"{args.config}: effects: the comparison needs the 'impulse' effect")
+        out = Path(args.out or f"runs/compare_{conf.name}")
+        if out.exists() and not args.force:
+            raise ConfigError(f"run directory {str(out)!r} already exists; choose another with --out "
+                              "or replace it with --force")
+        raw = conf.model_dump(mode="json")
+        raw["solids"] = [s for s in raw["solids"] if s["name"] != args.without]
+        scenes = {"with": build_scene(conf), "without": build_scene(parse_config(raw))}
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    stats = {}
+    for label, scene in scenes.items():
+        for note in scene.notes:
+            print(note)
+        print(f"[{label} {args.without}] {scene.n_particles} particles, dt = {scene.dt:.4g} s, "
+              f"{scene.n_frames * scene.steps_per_frame} steps")
+        result, code = _run_into(scene, out / f"{label}_{args.without}", progress=not args.no_progress)
+        print(result.summary())
+        if code:
+            return code
+        run_dir = out / f"{label}_{args.without}"
+        shore = impulse.shore_name(scene)
+        impulse_heatmap(run_dir, shore)
+        for field in ("pressure", "velocity", "neighbour_count"):
+            snapshot(run_dir, field)
+            snapshot(run_dir, field, time=float(result.frames["time"][-1]) / 2)
+        k = impulse.part_index(scene, shore)
+        bins = result.records["normal_impulse"][k]
+        stats[label] = {"total": float(bins.sum()), "peak": float(bins.max()),
+                        "peak_force": float(result.records["peak_force"][k]), "wall": result.stats["wall_time"]}
+    w, wo = stats["with"], stats["without"]
+    lines = [f"shore impulse on {shore!r} of {conf.name}, with and without {args.without!r}:",
+             f"{'':22}{'with':>14}{'without':>14}{'ratio':>10}",
+             f"{'total impulse [N s]':22}{w['total']:14.5g}{wo['total']:14.5g}{w['total'] / max(wo['total'], 1e-30):10.3f}",
+             f"{'peak bin [N s]':22}{w['peak']:14.5g}{wo['peak']:14.5g}{w['peak'] / max(wo['peak'], 1e-30):10.3f}",
+             f"{'peak force [N]':22}{w['peak_force']:14.5g}{wo['peak_force']:14.5g}"
+             f"{w['peak_force'] / max(wo['peak_force'], 1e-30):10.3f}",
+             f"{'run wall time [s]':22}{w['wall']:14.1f}{wo['wall']:14.1f}",
+             f"the {args.without} removes {100 * (1 - w['total'] / max(wo['total'], 1e-30)):.1f} % of the total "
+             f"and {100 * (1 - w['peak'] / max(wo['peak'], 1e-30)):.1f} % of the peak shore impulse"]
+    text = "\n".join(lines)
+    (out / "comparison.txt").write_text(text + "\n")
+    print(text)
+    print(f"wrote {out}/(with|without)_{args.without}/(result.nc, impulse.nc, *.png) and {out / 'comparison.txt'}")
     return 0
 
 
@@ -97,11 +222,29 @@ def main(argv=None) -> int:
     q = sub.add_parser("plot", help="draw a field of a finished run")
     q.add_argument("run_dir")
     q.add_argument("--field", default="pressure",
-                   choices=["pressure", "velocity", "density", "neighbour_count", "viscous_force", "impulse"])
+                   choices=["pressure", "velocity", "density", "neighbour_count", "viscous_force", "impulse"],
+                   help="a particle field, or impulse: the shore-impulse heatmap from impulse.nc")
     q.add_argument("--time", type=float, default=None, help="simulated time of the snapshot, s (default: last)")
     q.add_argument("--animate", action="store_true", help="write a GIF (or --out x.mp4) of the whole run")
     q.add_argument("--out", default=None, help="output file")
     q.set_defaults(func=cmd_plot)
+    o = sub.add_parser("optimize", help="run a gradient-based breakwater design study")
+    o.add_argument("config", help="design YAML file")
+    o.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a design value")
+    o.add_argument("--out", help="study directory (default runs/design_<config name>)")
+    o.add_argument("--resume", action="store_true", help="continue an interrupted study from its last iteration")
+    o.add_argument("--force", action="store_true", help="replace an existing study directory")
+    o.add_argument("--iterations", type=int, default=None, help="override the number of iterations")
+    o.add_argument("--no-progress", action="store_true", help="print a line per iteration instead of a bar")
+    o.set_defaults(func=cmd_optimize)
+    c = sub.add_parser("compare", help="run a scene with and without a structure and compare shore impulse")
+    c.add_argument("config", help="scene YAML file (must list the impulse effect)")
+    c.add_argument("--without", default="breakwater", help="the solid to remove for the comparison")
+    c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value")
+    c.add_argument("--out", help="output directory (default runs/compare_<name>)")
+    c.add_argument("--force", action="store_true", help="replace an existing output directory")
+    c.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    c.set_defaults(func=cmd_compare)
     b = sub.add_parser("bench", help="forward particle-steps per second (see experiments/bench.py)")
     b.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the benchmark")
     b.set_defaults(func=cmd_bench)

@@ -105,7 +105,60 @@ class CylinderShape(_Model):
         return {"center": self.center}
 
 
-Shape = Annotated[Union[BoxShape, RoundedBoxShape, SphereShape, HalfspaceShape, CapsuleShape, CylinderShape],
+class MoundShape(_Model):
+    """Rubble-mound breakwater of trapezoidal section: crest ``crest_width`` wide at
+    ``base + crest_height``, side slopes ``slope`` (horizontal : vertical).  ``center`` is
+    [x] in 2D, [x, y] (middle of the crest) in 3D, where the crest is ``length`` long and
+    turned by ``angle`` degrees from the y axis."""
+    type: Literal["mound"]
+    center: Vec
+    base: float
+    crest_height: float = Field(gt=0)
+    crest_width: float = Field(ge=0)
+    slope: float = Field(1.5, ge=0)
+    length: float = Field(1.0, gt=0)
+    angle: float = 0.0
+
+    def sdf_params(self):
+        return "mound", {"center": np.asarray(self.center), "base": np.asarray(self.base),
+                         "crest_height": np.asarray(self.crest_height), "crest_width": np.asarray(self.crest_width),
+                         "slope": np.asarray(self.slope), "half_length": np.asarray(0.5 * self.length),
+                         "angle": np.asarray(np.deg2rad(self.angle))}
+
+    def vectors(self):
+        return {}
+
+
+class CrestProfileShape(_Model):
+    """Free-form breakwater: a section ``width`` wide on ``base`` whose crest passes through
+    the control-point ``heights`` (above the base, equally spaced across the width);
+    3D extrusion as for ``mound``."""
+    type: Literal["crest_profile"]
+    center: Vec
+    base: float
+    width: float = Field(gt=0)
+    heights: list[float] = Field(min_length=1)
+    length: float = Field(1.0, gt=0)
+    angle: float = 0.0
+
+    @field_validator("heights")
+    @classmethod
+    def _positive(cls, v):
+        if any(h <= 0 for h in v):
+            raise ValueError("crest_profile heights must be > 0")
+        return v
+
+    def sdf_params(self):
+        return "crest_profile", {"center": np.asarray(self.center), "base": np.asarray(self.base),
+                                 "width": np.asarray(self.width), "heights": np.asarray(self.heights, float),
+                                 "half_length": np.asarray(0.5 * self.length), "angle": np.asarray(np.deg2rad(self.angle))}
+
+    def vectors(self):
+        return {}
+
+
+Shape = Annotated[Union[BoxShape, RoundedBoxShape, SphereShape, HalfspaceShape, CapsuleShape, CylinderShape,
+                        MoundShape, CrestProfileShape],
                   Field(discriminator="type")]
 
 
@@ -215,6 +268,10 @@ class EOSConfig(_Model):
     speed_factor: float = Field(10.0, ge=10.0, description="c0 = speed_factor * max_speed")
     max_speed: Optional[float] = Field(None, gt=0, description="expected maximum flow speed, m/s")
     background_pressure: float = Field(0.0, ge=0)
+    allow_tension: bool = Field(False, description=(
+        "False (free-surface flows): pressure is clamped at >= 0 and continuity density floored at "
+        "rho0, so splashed particles are not pulled back by tension; True for confined flows that "
+        "need negative pressure (Taylor-Green)"))
 
 
 class Kernels(_Model):
@@ -383,6 +440,8 @@ class SceneConfig(_Model):
         for i, s in enumerate(self.solids):
             for k, vec in s.shape.vectors().items():
                 _check_len(f"solids.{i}.shape.{k}", vec, d)
+            if s.shape.type in ("mound", "crest_profile"):
+                _check_len(f"solids.{i}.shape.center", s.shape.center, d - 1)
         from sphjax.kernels import KERNELS
         for q in ("default", "density", "pressure", "viscosity"):
             name = getattr(self.kernels, q)

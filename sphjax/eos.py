@@ -20,6 +20,9 @@ class EquationOfState:
       sound_speed: c0 in m/s.
       gamma: Tait exponent (ignored by the linear law).
       background_pressure: constant added to P, in Pa.
+      allow_tension: if False the gauge pressure is clamped at >= 0 (no tension: in
+        free-surface flows a splashed particle's low density would otherwise pull it back
+        onto the bulk or onto a wall and fling it along it).
     """
 
     kind: str
@@ -27,6 +30,7 @@ class EquationOfState:
     sound_speed: float
     gamma: float = 7.0
     background_pressure: float = 0.0
+    allow_tension: bool = True
 
     @property
     def stiffness(self) -> float:
@@ -42,6 +46,8 @@ class EquationOfState:
             p = self.stiffness * ((density / rho0) ** self.gamma - 1.0)
         else:
             p = self.stiffness * (density - rho0)
+        if not self.allow_tension:
+            p = jnp.maximum(p, 0.0)
         return p + self.background_pressure
 
     def density(self, pressure):

@@ -15,7 +15,6 @@ FIELDS = {
     "density": ("density", "density", "kg/m³"),
     "neighbour_count": ("neighbour_count", "neighbours within the kernel support", "1"),
     "viscous_force": ("viscous_acceleration", "viscous acceleration |a_visc|", "m/s²"),
-    "impulse": ("impulse", "shore impulse per particle |J|", "N s"),
 }
 
 
@@ -118,5 +117,61 @@ def animate(run_dir, field: str = "pressure", out=None, fps: int = 10):
         out = Path(out) if out else run_dir / f"{field}.gif"
         writer = animation.FFMpegWriter(fps=fps) if out.suffix == ".mp4" else animation.PillowWriter(fps=fps)
         anim.save(out, writer=writer)
+        plt.close(fig)
+    return out
+
+
+def impulse_heatmap(run_dir, part: str | None = None, out=None):
+    """The shore-impulse record of a run (``impulse.nc``): in 3D a plan-view heatmap of the
+    normal impulse per bin on ``part`` (default: the shore) over the coast outline; in 2D
+    the impulse per bin along the shore (with its arc length) and the peak wall pressure.
+    Returns the PNG path (default ``RUN_DIR/impulse_<part>.png``)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    path = run_dir / "impulse.nc"
+    if not path.is_file():
+        raise ConfigError(f"{str(run_dir)!r} has no impulse.nc (list the 'impulse' effect in the scene)")
+    with xr.open_dataset(path) as imp:
+        parts = [str(p) for p in imp["part"].values]
+        part = part or imp.attrs.get("shore") or parts[int(np.argmax(imp["peak_force"].values))]
+        if part not in parts:
+            raise ConfigError(f"impulse.nc has no part {part!r}; parts are {', '.join(parts)}")
+        key = part.replace(".", "_")
+        var = imp[f"{key}_normal_impulse"]
+        dims = var.dims
+        if len(dims) == 2:
+            fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+            x, y = imp[dims[0]].values, imp[dims[1]].values
+            vals = np.ma.masked_where(var.values <= 0, var.values)
+            mesh = ax.pcolormesh(x, y, vals.T, shading="nearest", cmap="inferno")
+            fig.colorbar(mesh, ax=ax, label="normal impulse per bin [N s]")
+            res = run_dir / "result.nc"
+            if res.is_file():
+                with xr.open_dataset(res) as ds:
+                    _draw_walls(ax, ds, 3)
+            ax.set_aspect("equal")
+            ax.set_xlabel(f"{dims[0].rsplit('_', 1)[-1]} [m]")
+            ax.set_ylabel(f"{dims[1].rsplit('_', 1)[-1]} [m]")
+            ax.set_title(f"impulse on {part}: total {float(var.sum()):.4g} N s, "
+                         f"peak force {float(imp['peak_force'].sel(part=part)):.4g} N")
+        else:
+            fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, constrained_layout=True)
+            x = imp[dims[0]].values
+            ax.bar(x, var.values, width=np.diff(x).mean() if x.size > 1 else 1.0, color="#c0392b")
+            ax.set_ylabel("normal impulse per bin\n[N s per m]")
+            ax.set_title(f"impulse on {part}: total {float(var.sum()):.4g} N s/m")
+            arc = f"{key}_arc_length"
+            if arc in imp.coords:
+                sec = ax.secondary_xaxis("top", functions=(lambda v, x=x, s=imp[arc].values: np.interp(v, x, s),
+                                                           lambda v, x=x, s=imp[arc].values: np.interp(v, s, x)))
+                sec.set_xlabel("arc length along the shore [m]")
+            ax2.plot(x, imp[f"{key}_peak_pressure"].values, "k.-")
+            ax2.set_ylabel("peak wall pressure [Pa]")
+            ax2.set_xlabel(f"{dims[0].rsplit('_', 1)[-1]} [m]")
+        out = Path(out) if out else run_dir / f"impulse_{key}.png"
+        fig.savefig(out, dpi=130)
         plt.close(fig)
     return out

@@ -139,20 +139,27 @@ def probe_pressure(frames: dict, point, h: float, mass=None, kernel: str = "wend
     return out
 
 
-def surface_elevation(positions: np.ndarray, spacing: float, x_bins: np.ndarray, level: float = 0.0,
-                      axis: int = 0, vertical: int = 1) -> np.ndarray:
-    """Free-surface elevation above still water in bins along ``axis`` for each frame.
+def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, level: float, floor: float = 0.0,
+                      width: float | None = None, bounds: tuple | None = None, axis: int = 0) -> np.ndarray:
+    """Free-surface elevation of 2D water over a flat floor from the particles' volume.
 
-    In every bin the surface is the highest main-body particle (see :func:`main_body`, so
-    spray does not count) plus half a spacing, the top of the water that particle
-    represents; a bin without main-body particles reads NaN.
+    The water column's height at ``x`` is the particles' area per unit length, smoothed
+    with a Gaussian of standard deviation ``width``:
+    ``eta(x) = sum_j dx^2 G(x - x_j) + floor - level``.  Counting volume rather than
+    taking the highest particle resolves waves lower than one particle layer (the top
+    layer of a lattice is a staircase of height dx), and conserves mass exactly; the
+    smoothing lowers a peak of half-width 1/k by about (k width)^2, the same at every
+    frame.  Particles are mirrored at ``bounds`` (the channel's end walls), so the
+    estimate is unbiased up to the walls.
 
     Args:
-      positions: (T, N, D) or (N, D) particle positions, m.
-      spacing: lattice spacing dx, m.
-      x_bins: (B + 1,) bin edges along ``axis``, m.
-      level: still-water level, m (subtracted, so the result is eta).
-      axis: horizontal axis of the bins.  vertical: the vertical axis (the last in 3D: 2).
+      positions: (T, N, 2) or (N, 2) particle positions, m.
+      spacing: lattice spacing dx, m (each particle holds dx^2 of water).
+      x: (B,) points along ``axis`` where eta is wanted, m.
+      level: still-water level, m.  floor: bed height, m (flat).
+      width: Gaussian standard deviation, m (default 8 dx).
+      bounds: (x_min, x_max) end walls of the channel, m, or None.
+      axis: horizontal axis (0).
 
     Returns:
       (T, B) elevation eta in m ((B,) for a single frame).
@@ -160,52 +167,51 @@ def surface_elevation(positions: np.ndarray, spacing: float, x_bins: np.ndarray,
     positions = np.asarray(positions, float)
     single = positions.ndim == 2
     frames = positions[None] if single else positions
-    edges = np.asarray(x_bins, float)
-    out = np.full((frames.shape[0], edges.size - 1), np.nan)
-    for k, x in enumerate(frames):
-        body = x[main_body(x, spacing)]
-        b = np.digitize(body[:, axis], edges) - 1
-        ok = (b >= 0) & (b < edges.size - 1)
-        top = np.full(edges.size - 1, -np.inf)
-        np.maximum.at(top, b[ok], body[ok, vertical])
-        out[k] = np.where(np.isfinite(top), top + 0.5 * spacing - level, np.nan)
+    x = np.asarray(x, float)
+    sigma = 8.0 * spacing if width is None else float(width)
+    out = np.empty((frames.shape[0], x.size))
+    for k, p in enumerate(frames):
+        px = p[:, axis]
+        if bounds is not None:
+            px = np.concatenate([px, 2 * bounds[0] - px, 2 * bounds[1] - px])
+        g = np.exp(-0.5 * ((x[:, None] - px[None, :]) / sigma) ** 2) / (np.sqrt(2 * np.pi) * sigma)
+        out[k] = g.sum(axis=1) * spacing**2 + floor - level
     return out[0] if single else out
 
 
-def wave_crest(positions: np.ndarray, spacing: float, x_bins: np.ndarray, level: float = 0.0,
-               axis: int = 0, vertical: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Crest position and height of a wave for each frame, from :func:`surface_elevation`.
+def wave_crest(positions: np.ndarray, spacing: float, x: np.ndarray, level: float, floor: float = 0.0,
+               width: float | None = None, bounds: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Crest position and height of a 2D wave for each frame.
 
-    The crest is the vertex of the parabola through the highest bin and its two
-    neighbours (sub-bin accuracy); bins must be wider than the spacing so that every
-    bin under water holds a particle.
+    The crest is the vertex of the least-squares parabola through the points of
+    :func:`surface_elevation` within one ``width`` of its maximum (sub-grid accuracy).
+
+    Args:
+      positions: (T, N, 2) particle positions, m.  x: (B,) evenly spaced sample points, m.
+      Other arguments as :func:`surface_elevation`.
 
     Returns:
       (x_crest (T,), eta_crest (T,)), m.
     """
-    eta = np.atleast_2d(surface_elevation(positions, spacing, x_bins, level, axis, vertical))
-    centres = 0.5 * (np.asarray(x_bins)[1:] + np.asarray(x_bins)[:-1])
-    width = centres[1] - centres[0]
+    eta = np.atleast_2d(surface_elevation(positions, spacing, x, level, floor, width, bounds))
+    sigma = 8.0 * spacing if width is None else float(width)
     xc, hc = np.empty(eta.shape[0]), np.empty(eta.shape[0])
-    for k, e in enumerate(np.nan_to_num(eta, nan=-np.inf)):
+    for k, e in enumerate(eta):
         i = int(np.argmax(e))
-        xc[k], hc[k] = centres[i], e[i]
-        if 0 < i < e.size - 1 and np.all(np.isfinite(e[i - 1:i + 2])):
-            a, b, c = e[i - 1], e[i], e[i + 1]
-            den = a - 2 * b + c
-            if den < 0:
-                s = 0.5 * (a - c) / den
-                xc[k] = centres[i] + s * width
-                hc[k] = b - 0.25 * (a - c) * s
+        sel = np.abs(x - x[i]) <= sigma
+        a, b, c = np.polyfit(x[sel] - x[i], e[sel], 2)
+        s = -b / (2 * a) if a < 0 else 0.0
+        s = float(np.clip(s, x[sel][0] - x[i], x[sel][-1] - x[i]))
+        xc[k], hc[k] = x[i] + s, np.polyval([a, b, c], s)
     return xc, hc
-
 
 def shoreline(positions: np.ndarray, spacing: float, axis: int = 0, vertical: int = 1) -> np.ndarray:
     """Position of the water's landward tip for each frame: the main-body particle
     (see :func:`main_body`) farthest along ``axis``.
 
-    The run-up is the largest ``[..., 1] - level`` over time (the tip's height above the
-    still-water level, to within half a spacing).
+    The run-up is the largest ground elevation above still water at the tip's position
+    (plus half a spacing) over time; the tip particle's own height overstates it while a
+    plunging jet is the landward-most water.
 
     Args:
       positions: (T, N, D) particle positions, m.

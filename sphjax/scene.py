@@ -146,6 +146,38 @@ def _solid_sdf_np(conf: SceneConfig, grids: dict):
     return f
 
 
+def _dithered_surface(surface, level: float, x_lower: float, x_upper: float, z_lower: float, spacing: float):
+    """Fill height per lattice column that carries a wave's volume to within one particle.
+
+    A square lattice holds whole particles, so cutting it at ``surface(x)`` rounds the
+    elevation eta = surface - level to whole layers in each column: a wave lower than a
+    layer (H/dx = 1.6 at d/dx = 16 and H/d = 0.1) would start as a flat-topped hump of one
+    layer.  Here the still water keeps its whole layers (flat at rest) and the extra layers
+    eta/dx are distributed over the columns by error diffusion along x, so that the number
+    of particles up to any column matches the integral of eta to within one particle; the
+    columns' one-layer steps are noise at the particle scale, the wave's shape is exact on
+    average.
+
+    Args:
+      surface: vectorised z(x) of the water surface, m.  level: still-water level, m.
+      x_lower, x_upper: extent of the lattice along x, m.  z_lower: its bottom, m.
+      spacing: lattice spacing dx, m.
+
+    Returns:
+      a vectorised function x -> fill height (m): lattice points below it are water.
+    """
+    dx = spacing
+    xc = np.arange(x_lower + 0.5 * dx, x_upper - 0.25 * dx, dx)
+    base = z_lower + np.ceil((level - z_lower) / dx - 0.5) * dx      # top of the still-water layers
+    extra = np.diff(np.round(np.concatenate([[0.0], np.cumsum((surface(xc) - level) / dx)])))
+    tops = base + extra * dx
+
+    def fill_top(x):
+        i = np.clip(np.floor((np.asarray(x) - x_lower) / dx).astype(int), 0, xc.size - 1)
+        return tops[i]
+    return fill_top
+
+
 def _region_bounds(region, lower, upper):
     if region.type in ("box", "rounded_box"):
         return np.asarray(region.lower, float), np.asarray(region.upper, float)
@@ -218,7 +250,11 @@ def build_scene(conf: SceneConfig) -> Scene:
                                   f"{upper[v]:g} m")
             lo, hi = lower.copy(), upper.copy()
             hi[v] = top
-            inside = lambda pts, surface=surface, v=v: pts[:, v] - surface(pts[:, 0])
+            fill_top = surface
+            if init.type == "solitary_wave" and block.lattice in ("square", "cubic"):
+                fill_top = _dithered_surface(surface, level, lower[0], upper[0], lower[v], dx)
+                hi[v] = min(top + dx, upper[v])
+            inside = lambda pts, fill_top=fill_top, v=v: pts[:, v] - fill_top(pts[:, 0])
         else:
             lo, hi = _region_bounds(block.region, lower, upper)
             kind, p = block.region.sdf_params()
@@ -287,7 +323,8 @@ def build_scene(conf: SceneConfig) -> Scene:
                           "give eos.max_speed or eos.sound_speed")
     max_speed = max_speed or e.sound_speed / e.speed_factor
     c0 = e.sound_speed if e.sound_speed is not None else e.speed_factor * max_speed
-    eos = EquationOfState(e.type, conf.material.rest_density, float(c0), e.gamma, e.background_pressure)
+    eos = EquationOfState(e.type, conf.material.rest_density, float(c0), e.gamma, e.background_pressure,
+                          e.allow_tension)
     rho = np.asarray(eos.density(p0 + e.background_pressure), float)
 
     # time step: CFL, viscous and body-force limits

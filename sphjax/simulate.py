@@ -58,6 +58,9 @@ class Simulation:
     scene: Scene
     neighbours: NeighbourSystem
     effects: tuple
+    # particles of zero mass stay where they are (a design study's fluid displaced by
+    # the structure: it sits inside the solid, carries nothing and is not checked)
+    freeze_massless: bool = False
 
     # ------------------------------------------------------------ set-up (host)
     def jit(self, fn, **kwargs):
@@ -92,6 +95,9 @@ class Simulation:
         """Evaluate the rates at the initial state (so the first kick has them)."""
         acc, drho, rho, _ = self.rates_fn(params, state.position, state.velocity, state.density,
                                           state.mass, nbrs)
+        if self.freeze_massless:
+            acc = jnp.where((state.mass > 0)[:, None], acc, 0.0)
+            drho = jnp.where(state.mass > 0, drho, 0.0)
         return state.replace(acceleration=acc, density_rate=drho, density=rho)
 
     # ------------------------------------------------------------ physics
@@ -228,6 +234,9 @@ class Simulation:
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
                 x, v_half = eff.constrain(s, params, x, v_half, lambda p: self.walls_fn(params, p))
+        if self.freeze_massless:
+            active = (state.mass > 0)[:, None]
+            x, v_half = jnp.where(active, x, state.position), jnp.where(active, v_half, 0.0)
         # a rebuild of the neighbour list also permutes the particles into cell order
         with jax.named_scope("neighbours"):
             mid, nbrs = self.neighbours.update(state.replace(position=x, velocity=v_half, density=rho_half), nbrs)
@@ -237,12 +246,19 @@ class Simulation:
         with jax.named_scope("rates"):
             acc, drho, rho_eval, p_eval, aux = self.rates_fn(params, x, v_pred, rho_pred, mid.mass, nbrs,
                                                              with_aux=True)
+        if self.freeze_massless:
+            acc = jnp.where((mid.mass > 0)[:, None], acc, 0.0)
+            drho = jnp.where(mid.mass > 0, drho, 0.0)
         with jax.named_scope("integrate"):
             v, rho = kick(v_half, rho_half, acc, drho, dt, evolve)
         if not evolve:
             rho = rho_eval
+        elif not s.eos.allow_tension:
+            # no tension: below rho0 the density carries no pressure, and left free it can
+            # drift without bound (even below zero) on splashed particles
+            rho = jnp.maximum(rho, jnp.asarray(s.eos.rest_density, rho.dtype))
         new = mid.replace(position=x, velocity=v, density=rho, acceleration=acc, density_rate=drho,
-                          time=mid.time + dt, step=mid.step + 1)
+                          time=(mid.step + 1).astype(dt.dtype) * dt, step=mid.step + 1)
         if s.has("impulse"):
             with jax.named_scope("effect.impulse"):
                 body_acc = impulse.body_accelerations(aux["wall_acceleration"], aux["wall_pair_acceleration"],
@@ -301,7 +317,10 @@ class Simulation:
         solids = [k for k, b in enumerate(s.walls) if b.kind != "plane"]
         if solids:
             d, _ = self.walls_fn(params, state.position)
-            checks.append((Status.INSIDE_SOLID, jnp.any(d[:, jnp.asarray(solids)] < -0.01 * s.spacing, axis=1), None))
+            inside = jnp.any(d[:, jnp.asarray(solids)] < -0.01 * s.spacing, axis=1)
+            if self.freeze_massless:
+                inside = inside & (state.mass > 0)
+            checks.append((Status.INSIDE_SOLID, inside, None))
         speed = jnp.sqrt(jnp.sum(state.velocity**2, axis=1))
         cfl = courant_number(s.dt, s.smoothing_length, s.sound_speed, speed)
         checks.append((Status.CFL_VIOLATED, cfl > 2.0 * CFL_MAX, cfl))

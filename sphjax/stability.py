@@ -422,7 +422,10 @@ def measure(case: str, run: CheckedRun) -> dict:
         on_slope = x[..., 0] > RUNUP_TOE
         m["slope_distance_min"] = float(slope_distance(x).min())
         m["runup"] = float(np.where(on_slope, x[..., 1], -np.inf).max())
-        m["flat_speed"] = float(np.where(on_slope, 0.0, np.linalg.norm(v, axis=-1)).max())
+        # the incoming bore: the largest speed in the frames before any particle passes the toe
+        before = ~np.any(on_slope, axis=1)
+        m["bore_speed"] = float(np.linalg.norm(v[before], axis=-1).max())
+        m["toe_time"] = float(run.frames["time"][np.argmin(before)]) if not before.all() else np.inf
     elif case == "thin_breakwater":
         far = x[..., 0] > BREAKWATER_X
         cross = far[1:] != far[:-1]

@@ -71,4 +71,34 @@ def test_plot_snapshot_and_animation_of_a_coast_run(tmp_path, capsys):
     assert main(["plot", str(run), "--field", "velocity", "--animate", "--out", str(tmp_path / "v.gif")]) == 0
     assert (tmp_path / "v.gif").stat().st_size > 10_000
     assert main(["plot", str(run), "--field", "impulse"]) == 2
-    assert "not in this run's result.nc" in capsys.readouterr().err
+    assert "has no impulse.nc" in capsys.readouterr().err
+
+
+def test_geometry_paths_resolve_next_to_the_config_first(tmp_path, monkeypatch):
+    from sphjax.config import DATA_DIR, load_config, resolve_data_path
+    (tmp_path / "cfg").mkdir()
+    (tmp_path / "cfg" / "beach.csv").write_text("x,z\n0,0\n1,0\n5,0.2\n")     # next to the config
+    (tmp_path / "beach.csv").write_text("x,z\n0,0\n2,0\n3,0.2\n")             # a decoy in the cwd
+    cfg = _scene_file(tmp_path / "cfg", {"profile": "beach.csv"})
+    monkeypatch.chdir(tmp_path)
+    conf = load_config(cfg)
+    assert conf.coast.profile == str((tmp_path / "cfg" / "beach.csv").resolve())
+    scene = sphjax.load_scene(cfg)
+    assert scene.upper[0] == 5.0                         # the config's beach, not the decoy
+    # a name found neither next to the config nor in the cwd falls back to the bundled data
+    assert resolve_data_path("synolakis_beach.csv", tmp_path / "cfg") == str(DATA_DIR / "synolakis_beach.csv")
+    assert resolve_data_path("missing.csv", tmp_path) == "missing.csv"
+    with pytest.raises(ConfigError, match=r"'missing\.csv' does not exist"):
+        sphjax.load_scene(_scene_file(tmp_path, {"profile": "missing.csv"}))
+
+
+def test_bundled_coasts_load_from_any_folder(tmp_path, monkeypatch):
+    from sphjax.geometry.mesh import load_mesh
+    from sphjax.config import DATA_DIR
+    monkeypatch.chdir(tmp_path)
+    mesh = load_mesh(DATA_DIR / "bay_coast.stl")
+    assert mesh.is_watertight
+    assert np.allclose(mesh.bounds, [[0, 0, 0], [2.4, 1.2, 0.05 + 1.3 / 6]], atol=1e-6)   # base 5 cm below the bed
+    scene = sphjax.load_scene(_scene_file(tmp_path, {"profile": "synolakis_beach.csv"}, level=0.1))
+    x = scene.initial_position
+    assert 3.285 - 0.5 < x[:, 0].max() < 3.285           # shoreline of the 1:19.85 beach (dx = 0.02 m)

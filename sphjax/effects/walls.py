@@ -288,7 +288,7 @@ class Walls(Effect):
     """Wall terms of the virtual mirror lattice (see the module docstring).
 
     Per particle i and wall b at distance d with normal n (into the fluid), ghosts at
-    x_g = x_i - s n + t carry mass m_i, density rho_i, the mirrored velocity
+    x_g = x_i - s n + t carry the lattice mass m = rho0 V, density rho_i, the mirrored velocity
     (v_i - v_g = 2 (v.n) n; 2 v for no-slip) and pressure P_g = P_i - rho_i (g.n) s + G_t.t.
     With the tabulated ghost sums of :class:`GhostTables` (minus corner quadrants):
       pressure     a += -(2 m P/rho^2) Fs n + (m/rho) (g.n) Fss n + K (A + const)
@@ -337,7 +337,11 @@ class Walls(Effect):
         total wall density rate (N,), kg/m^3/s.  Box-corner corrections go to the body
         whose normal they act along, so the bodies' sum is the particle's wall term."""
         d, n = walls
-        rho, p, v, m = fields["density"], fields["pressure"], fields["velocity"], fields["mass"]
+        rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
+        # the ghosts are the wall's own lattice: they carry the lattice mass rho0 V, not the
+        # particle's (the same in ordinary scenes; a design study's partly removed fluid
+        # particles still feel the full wall)
+        m = jnp.asarray(scene.mass, rho.dtype)
         corners = corner_pairs(scene)
         sums = _Sums(ghost_tables(scene, "pressure"), d, corners)
         g = params["gravity"]

@@ -67,6 +67,82 @@ def smooth_subtract(a, b, k):
     return -smooth_union(-a, b, k)
 
 
+def polygon(p, vertices):
+    """Closed 2D polygon with (K, 2) ``vertices`` (either orientation), at a 2D point ``p``:
+    distance to the nearest edge, negative inside (even-odd rule)."""
+    a = vertices
+    b = jnp.roll(vertices, -1, axis=0)
+    e = b - a
+    w = p[None, :] - a
+    t = jnp.clip(jnp.sum(w * e, axis=1) / jnp.maximum(jnp.sum(e * e, axis=1), 1e-30), 0.0, 1.0)
+    dist = jnp.min(safe_norm(w - t[:, None] * e))
+    # even-odd crossings of the ray from p along +x
+    up = (a[:, 1] <= p[1]) != (b[:, 1] <= p[1])
+    x_cross = a[:, 0] + (p[1] - a[:, 1]) * e[:, 0] / jnp.where(e[:, 1] == 0, 1.0, e[:, 1])
+    inside = jnp.sum(up & (p[0] < x_cross)) % 2 == 1
+    return jnp.where(inside, -dist, dist)
+
+
+def extrude(x, section_sdf, center, half_length, angle):
+    """A 2D cross-section in the (u, z) plane extruded along v over 2 ``half_length`` (m),
+    where (u, v) are plan coordinates about ``center`` (x, y) turned by ``angle`` (rad,
+    about z; u is across the crest).  Exact outside and inside for a convex section."""
+    c, s_ = jnp.cos(angle), jnp.sin(angle)
+    dx, dy = x[0] - center[0], x[1] - center[1]
+    u = c * dx + s_ * dy
+    v = -s_ * dx + c * dy
+    d2 = section_sdf(jnp.stack([u, x[2]]))
+    q = jnp.stack([d2, jnp.abs(v) - half_length])
+    return jnp.minimum(jnp.max(q), 0.0) + jnp.where(jnp.all(q <= 0), 0.0, safe_norm(jnp.maximum(q, 0.0)))
+
+
+def mound_section(center, base, crest_height, crest_width, slope):
+    """(4, 2) vertices of a trapezoidal mound: crest ``crest_width`` wide at
+    ``base + crest_height``, side slopes ``slope`` (horizontal : vertical), centred at u = center."""
+    half_top = 0.5 * crest_width
+    half_bot = half_top + slope * crest_height
+    top = base + crest_height
+    return jnp.stack([jnp.stack([center - half_bot, base]), jnp.stack([center + half_bot, base]),
+                      jnp.stack([center + half_top, top]), jnp.stack([center - half_top, top])])
+
+
+def mound(x, center, base, crest_height, crest_width, slope, half_length, angle):
+    """A rubble-mound breakwater of trapezoidal section (:func:`mound_section`).
+
+    2D: ``center`` (1,) is its x.  3D: ``center`` (2,) is the (x, y) of the crest's
+    middle; the section is extruded over 2 ``half_length`` along the crest, which is
+    turned by ``angle`` (rad) from the y axis.  ``half_length`` and ``angle`` are unused in 2D.
+    """
+    if x.shape[0] == 3:
+        section = mound_section(jnp.zeros_like(base), base, crest_height, crest_width, slope)
+        return extrude(x, lambda q: polygon(q, section), center, half_length, angle)
+    return polygon(x, mound_section(center[0], base, crest_height, crest_width, slope))
+
+
+def crest_section(center, base, width, heights):
+    """(K + 2, 2) vertices of a mound whose crest is a polyline through the K ``heights``
+    (above ``base``), equally spaced across ``width`` and falling to the base at both ends."""
+    k = heights.shape[0]
+    u = center - 0.5 * width + width * jnp.arange(1, k + 1) / (k + 1)
+    top = jnp.stack([u, base + heights], axis=1)[::-1]
+    feet = jnp.stack([jnp.stack([center - 0.5 * width, base]), jnp.stack([center + 0.5 * width, base])])
+    return jnp.concatenate([feet, top], axis=0)
+
+
+def crest_profile(x, center, base, width, heights, half_length, angle):
+    """A free-form breakwater with the section of :func:`crest_section`; 3D as :func:`mound`."""
+    if x.shape[0] == 3:
+        section = crest_section(jnp.zeros_like(base), base, width, heights)
+        return extrude(x, lambda q: polygon(q, section), center, half_length, angle)
+    return polygon(x, crest_section(center[0], base, width, heights))
+
+
+def polygon_area(vertices):
+    """Signed-area magnitude of a (K, 2) polygon (shoelace), m^2."""
+    a, b = vertices, jnp.roll(vertices, -1, axis=0)
+    return 0.5 * jnp.abs(jnp.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
+
+
 # type name -> (function, ordered parameter names)
 SHAPES = {
     "box": (box, ("center", "half_size")),
@@ -75,6 +151,8 @@ SHAPES = {
     "halfspace": (halfspace, ("point", "normal")),
     "capsule": (capsule, ("a", "b", "radius")),
     "cylinder": (cylinder, ("center", "radius", "half_height")),
+    "mound": (mound, ("center", "base", "crest_height", "crest_width", "slope", "half_length", "angle")),
+    "crest_profile": (crest_profile, ("center", "base", "width", "heights", "half_length", "angle")),
 }
 
 

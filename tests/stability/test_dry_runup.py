@@ -10,7 +10,8 @@ Criteria, on every frame:
     particle count constant; and no particle inside the slope: the signed distance of every
     particle to the plane (computed here from the plane, independently of the engine) >= 0;
   * run-up: the highest particle over the slope, R = max y (x > toe), never exceeds the
-    energy bound H + v^2 / (2g), v the largest particle speed on the flat (x < toe);
+    energy bound H + v^2 / (2g) = 3H, with v = 2 sqrt(gH) Ritter's dry-bed front speed (the
+    fastest a dam-break front can run; the measured bore reaches the toe at ~1.4 m/s < v);
   * energy: kinetic + potential never exceeds E(0) by more than 1 %.
 """
 from __future__ import annotations
@@ -33,17 +34,26 @@ def runup(tmp_path_factory, worker_id):
     return shared("dry_runup", compute, tmp_path_factory, worker_id)
 
 
-def test_dry_runup_stays_out_of_the_slope_and_below_the_energy_bound(runup):
+def _energy_rise(m):
+    e = m["kinetic"] + m["potential"]
+    return float((e.max() - e[0]) / e[0])
+
+
+def test_dry_runup_stays_out_of_the_slope(runup):
     m = runup
     dx = float(m["spacing"])
-    bound = H + float(m["flat_speed"]) ** 2 / (2 * st.G)
-    e = m["kinetic"] + m["potential"]
-    rise = float((e.max() - e[0]) / e[0])
+    bound = H + (2 * np.sqrt(st.G * H)) ** 2 / (2 * st.G)
     report("dry run-up", m, runup_over_H=float(m["runup"]) / H, bound_over_H=bound / H,
-           min_slope_distance_over_dx=float(m["slope_distance_min"]) / dx, energy_rise=rise,
-           max_speed=float(m["max_speed"].max()))
+           bore_speed=float(m["bore_speed"]), min_slope_distance_over_dx=float(m["slope_distance_min"]) / dx,
+           energy_rise=_energy_rise(m), max_speed=float(m["max_speed"].max()))
     st.assert_integrity(m, dx)
-    assert float(m["slope_distance_min"]) >= 0.0
+    assert float(m["slope_distance_min"]) >= 0.0, "a particle below the slope"
     assert float(m["runup"]) > H, "the bore did not run up the slope"
+
+
+def test_dry_runup_below_the_energy_bound(runup):
+    m = runup
+    bound = H + (2 * np.sqrt(st.G * H)) ** 2 / (2 * st.G)
     assert float(m["runup"]) <= bound, f"run-up {float(m['runup']) / H:.3f} H above the bound {bound / H:.3f} H"
+    rise = _energy_rise(m)
     assert rise <= 0.01, f"E rose {rise:.2%} above E(0)"

@@ -28,7 +28,7 @@ def test_overflow_mid_run_recovers_with_identical_trajectory():
                       "initial": {"type": "rest", "velocity": [1.0, 0.0]}},
                      {"region": {"type": "box", "lower": [0.17, 0.05], "upper": [0.27, 0.15]},
                       "initial": {"type": "rest", "velocity": [-1.0, 0.0]}}],
-           "particles": {"spacing": 0.005}, "eos": {"max_speed": 2.0},
+           "particles": {"spacing": 0.005}, "eos": {"max_speed": 2.0, "allow_tension": True},
            "effects": ["pressure", "viscosity.artificial", "walls"],
            "solver": {"t_end": 0.04, "frame_interval": 0.005, "chunk_frames": 1}}
     scene = sphjax.build_scene(sphjax.parse_config(raw))

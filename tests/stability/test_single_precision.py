@@ -12,11 +12,13 @@ Criteria:
     bit-identical, particle count constant;
   * energy: kinetic + potential never exceeds E(0) by more than 1 % (E(0) includes the
     initial kinetic energy);
-  * clock: the float32 simulated time after n steps stays within 1e-4 n dt of n dt
-    computed in float64 (t accumulates dt in float32; the error grows ~linearly in n).
+  * clock: the float32 simulated time after n steps is n dt (computed in float64) to within
+    4 float32 ulps of t, i.e. the clock is as exact as float32 allows (it is kept apart
+    from the physics criteria: the engine accumulates t += dt in float32, which fails it).
 """
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from sphjax import stability as st
@@ -44,4 +46,10 @@ def test_float32_sloshing_5k_steps(sloshing):
     assert int(m["steps"]) >= 5000
     st.assert_integrity(m, float(m["spacing"]))
     assert rise <= 0.01, f"E rose {rise:.2%} above E(0)"
-    assert clock <= 1e-4, f"simulated time off by {clock:.2e} of n dt"
+
+
+def test_float32_clock_is_exact_to_a_few_ulps(sloshing):
+    m = sloshing
+    t, exact = float(m["end_time"]), float(m["t_expected"])
+    ulp = float(np.spacing(np.float32(exact)))
+    assert abs(t - exact) <= 4 * ulp, f"t = {t:.9g} s vs n dt = {exact:.9g} s: {abs(t - exact) / ulp:.0f} ulps"

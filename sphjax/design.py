@@ -1,0 +1,670 @@
+"""Breakwater design by gradient: the accumulated shore impulse as a differentiable
+function of a structure's shape parameters, and an optax loop that minimises it under
+a material budget, bounds, keep-out zones and the rule that the structure stays wet.
+
+The objective is a whole rollout: ``loss_fn(scene)`` returns a pure ``params -> loss``
+that fills the fluid once on the host, removes (smoothly, through the particle masses)
+the fluid that the current structure displaces, runs the checkpointed rollout and
+reads the shore-impulse record (:mod:`sphjax.impulse`).
+
+Free-surface SPH is chaotic, so the gradient of one long rollout is noisy (see the
+README's design section).  The remedy here is an ensemble: the loss is averaged over
+``members`` rollouts whose initial particle positions are jittered by ``sigma``
+lattice spacings (common random numbers, fixed across iterations, so the smoothed
+objective is deterministic), vmapped in one compiled call; optionally the update is
+clipped by its global norm.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Literal, Optional, Union
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import yaml
+from pydantic import Field, ValidationError, model_validator
+
+from sphjax import impulse
+from sphjax.config import ConfigError, SceneConfig, _format_error, _Model, apply_overrides, parse_config
+from sphjax.geometry import sdf as sdf_lib
+from sphjax.scene import Scene, build_scene
+from sphjax.simulate import build
+from sphjax.state import Status
+
+
+# ---------------------------------------------------------------- config
+class Bounds(_Model):
+    lower: Union[float, list[float]]
+    upper: Union[float, list[float]]
+
+
+class LossConfig(_Model):
+    """``kind``: total, peak or protected shore impulse (``impulse.protected``); ``part``:
+    which wall part (default the scene's shore); ``material_weight``: cost per m^2 (2D)
+    or m^3 (3D) of structure, in units of the initial loss; ``normalise``: divide the
+    impulse by its value for the initial design, so the loss starts at 1."""
+    kind: Literal["total", "peak", "protected"] = "total"
+    part: Optional[str] = None
+    material_weight: float = Field(0.0, ge=0)
+    normalise: bool = True
+
+
+class Zone(_Model):
+    """A plan-view box, [x] or [x, y] bounds in m."""
+    lower: list[float]
+    upper: list[float]
+
+
+class Constraints(_Model):
+    """``method``: ``projection`` (bounds clipped, budget met by scaling the structure's
+    size variables, 2D keep-out/wet rules met by moving it) or ``penalty``
+    (``penalty_weight`` x squared violation, relative to the budget or the zone size)."""
+    method: Literal["projection", "penalty"] = "projection"
+    penalty_weight: float = Field(100.0, gt=0)
+    budget: Optional[float] = Field(None, gt=0, description="largest section area (2D, m^2) or volume (3D, m^3)")
+    keep_out: list[Zone] = []
+    in_water: bool = True
+
+
+class OptimizerConfig(_Model):
+    name: str = "adam"
+    learning_rate: float = Field(0.01, gt=0)
+    options: dict = {}
+    clip: Optional[float] = Field(None, gt=0, description="clip updates by this global gradient norm")
+
+
+class Smoothing(_Model):
+    members: int = Field(1, ge=1, le=64)
+    sigma: float = Field(0.05, ge=0, le=0.5, description="position jitter, lattice spacings")
+    seed: int = 0
+
+
+class DesignConfig(_Model):
+    scene: str
+    set: list[str] = []
+    structure: str
+    variables: dict[str, Bounds] = Field(min_length=1)
+    loss: LossConfig = LossConfig()
+    constraints: Constraints = Constraints()
+    optimizer: OptimizerConfig = OptimizerConfig()
+    smoothing: Smoothing = Smoothing()
+    iterations: int = Field(20, ge=1)
+
+
+SIZE_VARIABLES = ("crest_height", "crest_width", "heights", "width", "half_length", "half_size", "radius")
+MATERIAL_SHAPES = ("mound", "crest_profile", "box", "rounded_box")
+
+
+@dataclasses.dataclass
+class Study:
+    """A loaded design study: its config, the scene and the file it came from."""
+
+    config: DesignConfig
+    scene: Scene
+    path: Path
+    scene_raw: dict
+
+
+def load_study(path, overrides: list[str] | None = None) -> Study:
+    """Read a design YAML, load its scene (relative to it) and check the names it uses."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"design file {str(path)!r} does not exist")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as e:
+        raise ConfigError(f"design file {str(path)!r} is not valid YAML: {e}") from None
+    raw = apply_overrides(raw, overrides or [])
+    try:
+        conf = DesignConfig.model_validate(raw)
+    except ValidationError as e:
+        raise ConfigError(_format_error(e, str(path))) from None
+    scene_path = (path.parent / conf.scene).resolve()
+    from sphjax.config import load_config
+    sconf = load_config(scene_path, conf.set)
+    names = [s.name for s in sconf.solids]
+    if conf.structure not in names:
+        raise ConfigError(f"{path}: structure: no solid named {conf.structure!r} in {conf.scene}; "
+                          f"solids are {names or 'none'}")
+    if "impulse" not in sconf.effects:
+        raise ConfigError(f"{path}: the scene {conf.scene} must list the 'impulse' effect")
+    shape = next(s.shape for s in sconf.solids if s.name == conf.structure)
+    _, p = shape.sdf_params()
+    for k, b in conf.variables.items():
+        if k not in p:
+            raise ConfigError(f"{path}: variables.{k}: the {shape.type} {conf.structure!r} has parameters "
+                              f"{', '.join(p)}")
+        lo, hi = np.broadcast_to(b.lower, np.shape(p[k])), np.broadcast_to(b.upper, np.shape(p[k]))
+        if np.any(lo > hi):
+            raise ConfigError(f"{path}: variables.{k}: lower > upper")
+    scene = build_scene(sconf)
+    return Study(conf, scene, path, sconf.model_dump(mode="json"))
+
+
+# ---------------------------------------------------------------- the objective
+def _structure_sdf(scene, params, name, x):
+    body = next(b for b in scene.walls if b.name == name)
+    return jax.vmap(lambda p: sdf_lib.shape_sdf(body.kind, p, params["solids"][name]))(x)
+
+
+def open_water_scene(scene: Scene, structure: str) -> Scene:
+    """The scene with its fluid filled as if ``structure`` were absent (the structure
+    itself stays): the design loss then removes whatever fluid the current shape displaces."""
+    raw = scene.config.model_dump(mode="json")
+    raw["solids"] = [s for s in raw["solids"] if s["name"] != structure]
+    free = build_scene(parse_config(raw))
+    return dataclasses.replace(scene, initial_position=free.initial_position, initial_velocity=free.initial_velocity,
+                               initial_density=free.initial_density)
+
+
+def displaced_mass(scene, params, structure, position, mass):
+    """Particle masses with the fluid inside the structure removed: m s(d / (dx/2)),
+    s a smooth step from 0 at the surface (and inside) to 1 half a spacing out."""
+    d = _structure_sdf(scene, params, structure, position)
+    t = jnp.clip(d / (0.5 * scene.spacing), 0.0, 1.0)
+    return mass * t * t * (3.0 - 2.0 * t)
+
+
+def material(scene, params, structure):
+    """Cross-section area (2D, m^2) or volume (3D, m^3) of the structure."""
+    body = next(b for b in scene.walls if b.name == structure)
+    p = params["solids"][structure]
+    if body.kind == "mound":
+        area = sdf_lib.polygon_area(sdf_lib.mound_section(0.0, p["base"], p["crest_height"], p["crest_width"], p["slope"]))
+    elif body.kind == "crest_profile":
+        area = sdf_lib.polygon_area(sdf_lib.crest_section(0.0, p["base"], p["width"], p["heights"]))
+    elif body.kind in ("box", "rounded_box"):
+        hs = p["half_size"]
+        return jnp.prod(2.0 * hs)
+    else:
+        raise ValueError(f"no material measure for a {body.kind!r} structure")
+    return area * (2.0 * p["half_length"]) if scene.dim == 3 else area
+
+
+def footprint(scene, params, structure):
+    """Plan-view extent of the structure: (lower, upper) along x in 2D; in 3D the corners
+    (4, 2) of its rotated footprint."""
+    body = next(b for b in scene.walls if b.name == structure)
+    p = params["solids"][structure]
+    if body.kind == "mound":
+        half = 0.5 * p["crest_width"] + p["slope"] * p["crest_height"]
+    elif body.kind == "crest_profile":
+        half = 0.5 * p["width"]
+    else:
+        c, hs = p["center"], p["half_size"]
+        return (c[0] - hs[0], c[0] + hs[0]) if scene.dim == 2 else jnp.stack(
+            [c[:2] + jnp.stack([sx * hs[0], sy * hs[1]]) for sx in (-1, 1) for sy in (-1, 1)])
+    c = p["center"]
+    if scene.dim == 2:
+        return c[0] - half, c[0] + half
+    ca, sa = jnp.cos(p["angle"]), jnp.sin(p["angle"])
+    u, v = jnp.stack([ca, sa]), jnp.stack([-sa, ca])
+    return jnp.stack([c + su * half * u + sv * p["half_length"] * v for su in (-1, 1) for sv in (-1, 1)])
+
+
+def _wet_interval(scene, structure=None):
+    """x range (2D) where the still-water line lies outside every solid but ``structure``:
+    where the ground is below the water, so a structure's footprint may sit there."""
+    levels = [b.region.level for b in scene.config.fluid if b.region.type == "water"]
+    if not levels:
+        return float(scene.lower[0]), float(scene.upper[0])
+    from sphjax.scene import _solid_sdf_np
+    conf = scene.config.model_copy(update={"solids": [s for s in scene.config.solids if s.name != structure]})
+    f = _solid_sdf_np(conf, scene.grids)
+    if f is None:
+        return float(scene.lower[0]), float(scene.upper[0])
+    xs = np.linspace(scene.lower[0], scene.upper[0], 2001)
+    wet = f(np.stack([xs, np.full_like(xs, levels[0])], axis=1)) > 0
+    if not wet.any():
+        return float(scene.lower[0]), float(scene.upper[0])
+    # the wet stretch that holds the most water: the longest run of wet samples
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], wet.astype(int), [0]])))
+    runs = edges.reshape(-1, 2)
+    k = int(np.argmax(runs[:, 1] - runs[:, 0]))
+    return float(xs[runs[k, 0]]), float(xs[runs[k, 1] - 1])
+
+
+def constraint_values(study_or_scene, conf: DesignConfig, params):
+    """Named constraint values g (<= 0 is satisfied; > 0 is the violation) in physical
+    units: budget (m^2 or m^3), keep-out overlaps (m), wet rule (m), and bounds (the
+    largest excess over a bound)."""
+    scene = study_or_scene.scene if isinstance(study_or_scene, Study) else study_or_scene
+    name = conf.structure
+    p = params["solids"][name]
+    out = {}
+    for k, b in conf.variables.items():
+        lo, hi = jnp.asarray(b.lower, p[k].dtype), jnp.asarray(b.upper, p[k].dtype)
+        out[f"bounds.{k}"] = jnp.max(jnp.maximum(lo - p[k], p[k] - hi))
+    c = conf.constraints
+    if c.budget is not None:
+        out["budget"] = material(scene, params, name) - c.budget
+    if scene.dim == 2:
+        lo, hi = footprint(scene, params, name)
+        for i, z in enumerate(c.keep_out):
+            out[f"keep_out.{i}"] = jnp.minimum(hi, z.upper[0]) - jnp.maximum(lo, z.lower[0])
+        if c.in_water:
+            wlo, whi = _wet_interval(scene, name)
+            out["in_water"] = jnp.maximum(wlo - lo, hi - whi)
+    else:
+        corners = footprint(scene, params, name)
+        for i, z in enumerate(c.keep_out):
+            zl, zu = jnp.asarray(z.lower[:2]), jnp.asarray(z.upper[:2])
+            ov = jnp.minimum(corners.max(0), zu) - jnp.maximum(corners.min(0), zl)
+            out[f"keep_out.{i}"] = jnp.min(ov)
+        if c.in_water and scene.grids:
+            grid = next(iter(scene.grids.values()))
+            level = [b.region.level for b in scene.config.fluid if b.region.type == "water"]
+            if level:
+                from sphjax.geometry.grid import grid_sdf
+                gp = params["solids"][next(iter(scene.grids))]
+                pts = jnp.concatenate([corners, jnp.full((4, 1), level[0], corners.dtype)], axis=1)
+                d = jax.vmap(lambda q: grid_sdf(q, gp["origin"], gp["spacing"], gp["values"]))(pts)
+                out["in_water"] = jnp.max(-d)            # corners at the water line must be in water
+    return out
+
+
+def with_variables(params, structure, variables: dict):
+    """params with the structure's design variables replaced."""
+    solids = dict(params["solids"])
+    solids[structure] = {**solids[structure], **variables}
+    return {**params, "solids": solids}
+
+
+def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structure: str | None = None,
+            members: int = 1, sigma: float = 0.0, seed: int = 0, capacity_factor: float | None = None,
+            with_status: bool = False):
+    """A pure ``params -> loss`` (shore impulse in N s, or N s per metre in 2D) of a whole
+    rollout of ``scene`` to its end time.
+
+    Args:
+      scene: a scene that lists the ``impulse`` effect.
+      kind, part: see :func:`sphjax.impulse.shore_impulse`.
+      structure: the designed solid; if given the fluid is filled as if it were absent
+        and what the current shape displaces is removed (:func:`displaced_mass`).
+      members, sigma, seed: ensemble smoothing (mean over ``members`` rollouts with
+        initial positions jittered by ``sigma`` spacings); 1 member = the plain rollout.
+      capacity_factor: neighbour-buffer head-room (the ensemble shares one allocation).
+      with_status: return ``(loss, status)``, status the OR of the members' bitmasks
+        (non-zero: the rollout was not clean and its gradient is not to be trusted).
+
+    The function is jittable and differentiable (reverse mode, checkpointed per frame
+    and step, so memory grows with the number of frames).
+    """
+    if not scene.has("impulse"):
+        raise ValueError(f"scene {scene.name}: the design loss needs the 'impulse' effect in its effect list")
+    if structure is not None:
+        scene = open_water_scene(scene, structure)
+    sim = dataclasses.replace(build(scene), freeze_massless=structure is not None)
+    _, state0, nbrs0 = sim.init(capacity_factor=capacity_factor if capacity_factor else 1.5)
+    n_frames = scene.n_frames
+    rng = np.random.default_rng(seed)
+    jitter = rng.normal(size=(members,) + state0.position.shape) * sigma * scene.spacing if members > 1 else None
+
+    def one(params, offset):
+        st = state0
+        if structure is not None:
+            st = st.replace(mass=displaced_mass(scene, params, structure, st.position, st.mass))
+        if offset is not None:      # jitter the fluid (not the removed particles inside the structure)
+            x, v = st.position + jnp.asarray(offset, st.position.dtype), st.velocity
+            for eff in sim.effects:
+                x, v = eff.constrain(scene, params, x, v, lambda p: sim.walls_fn(params, p))
+            st = st.replace(position=jnp.where((st.mass > 0)[:, None], x, st.position))
+        st = sim.prime_fn(params, st, nbrs0)
+
+        def body(c, _):
+            s_, nb = c
+            s_, nb, _ = sim.frame_fn(params, s_, nb)
+            return (s_, nb), None
+        (st, _), _ = jax.lax.scan(body, (st, nbrs0), None, length=n_frames)
+        return st
+
+    def one_loss(params, offset):
+        st = one(params, offset)
+        return impulse.shore_impulse(scene, st.records, kind, part), st.status
+
+    def f(params):
+        if jitter is None:
+            loss, status = one_loss(params, None)
+        else:
+            losses, statuses = jax.vmap(lambda o: one_loss(params, o))(jnp.asarray(jitter, state0.position.dtype))
+            loss, status = jnp.mean(losses), jax.lax.reduce(statuses, np.int32(0), jax.lax.bitwise_or, (0,))
+        return (loss, status) if with_status else loss
+    f.scene = scene
+    f.simulation = sim
+    f.final_state = lambda params: one(params, None)      # the plain rollout's last state (records)
+    return f
+
+
+# ---------------------------------------------------------------- projection
+def project(scene, conf: DesignConfig, params):
+    """Satisfy the constraints by projection (host side, numpy): clip to bounds, scale
+    the size variables down to the budget (bisection on a common factor), and in 2D move
+    the footprint out of keep-out zones and into the water."""
+    name = conf.structure
+    p = {k: np.asarray(v, float) for k, v in params["solids"][name].items()}
+
+    def clip(q):
+        for k, b in conf.variables.items():
+            q[k] = np.clip(q[k], b.lower, b.upper)
+        return q
+
+    def full(q):
+        return with_variables(params, name, {k: jnp.asarray(v, params["solids"][name][k].dtype) for k, v in q.items()})
+
+    p = clip(p)
+    c = conf.constraints
+    if c.budget is not None:
+        sizes = [k for k in conf.variables if k in SIZE_VARIABLES]
+        if sizes and float(material(scene, full(p), name)) > c.budget:
+            lo, hi = 0.0, 1.0
+            base = {k: p[k].copy() for k in sizes}
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                q = {**p, **{k: base[k] * mid for k in sizes}}
+                lo, hi = (mid, hi) if float(material(scene, full(q), name)) <= c.budget else (lo, mid)
+            p = {**p, **{k: base[k] * lo for k in sizes}}
+    if scene.dim == 2 and "center" in conf.variables:
+        for _ in range(3):
+            lo_, hi_ = (float(v) for v in footprint(scene, full(p), name))
+            half = 0.5 * (hi_ - lo_)
+            for z in c.keep_out:
+                if min(hi_, z.upper[0]) > max(lo_, z.lower[0]):           # overlap: move to the nearer side
+                    left, right = z.lower[0] - half, z.upper[0] + half
+                    x = p["center"][0]
+                    p["center"] = np.array([left if abs(x - left) <= abs(x - right) else right])
+            if c.in_water:
+                wlo, whi = _wet_interval(scene, name)
+                x = float(np.clip(p["center"][0], wlo + half, whi - half))
+                p["center"] = np.array([x])
+            p = clip(p)
+    return full(p)
+
+
+def penalty(scene, conf: DesignConfig, params):
+    """Squared constraint violations, each relative to its natural scale."""
+    g = constraint_values(scene, conf, params)
+    total = 0.0
+    for k, v in g.items():
+        if k.startswith("bounds."):
+            continue
+        scale = conf.constraints.budget if k == "budget" else scene.spacing * 4
+        total = total + jnp.maximum(v / scale, 0.0) ** 2
+    return conf.constraints.penalty_weight * total
+
+
+# ---------------------------------------------------------------- the study
+def make_optimizer(conf: OptimizerConfig):
+    """An optax optimiser by name (any ``optax.<name>(learning_rate, **options)``)."""
+    import optax
+    if not hasattr(optax, conf.name):
+        raise ConfigError(f"optimizer.name: optax has no optimiser {conf.name!r}")
+    opt = getattr(optax, conf.name)(learning_rate=conf.learning_rate, **conf.options)
+    if conf.clip:
+        opt = optax.chain(optax.clip_by_global_norm(conf.clip), opt)
+    return opt
+
+
+def _vars_of(params, conf):
+    return {k: params["solids"][conf.structure][k] for k in conf.variables}
+
+
+def _atomic_write(ds, path):
+    from sphjax.io import write_netcdf
+    write_netcdf(ds, path)
+
+
+def design_dataset(history: list[dict], conf: DesignConfig):
+    """Per-iteration record as an xarray Dataset (``design.nc``)."""
+    import xarray as xr
+    it = np.arange(len(history))
+    data = {
+        "loss": ("iteration", [h["loss"] for h in history], {"long_name": "objective (impulse part + material + penalty)"}),
+        "impulse": ("iteration", [h["impulse"] for h in history], {"units": "N s", "long_name": "shore impulse"}),
+        "loss_impulse": ("iteration", [h["parts"]["impulse"] for h in history]),
+        "loss_material": ("iteration", [h["parts"]["material"] for h in history]),
+        "loss_penalty": ("iteration", [h["parts"]["penalty"] for h in history]),
+        "material": ("iteration", [h["material"] for h in history], {"long_name": "section area (2D, m2) or volume (3D, m3)"}),
+        "grad_norm": ("iteration", [h["grad_norm"] for h in history]),
+        "wall_time": ("iteration", [h["wall_time"] for h in history], {"units": "s"}),
+        "status": ("iteration", [h["status"] for h in history]),
+    }
+    ds = xr.Dataset({k: xr.Variable(*v) for k, v in data.items()}, coords={"iteration": it})
+    for k in conf.variables:
+        vals = np.stack([np.atleast_1d(h["params"][k]) for h in history])
+        grads = np.stack([np.atleast_1d(h["grad"][k]) for h in history])
+        dim = f"{k}_component"
+        ds[f"param_{k}"] = xr.Variable(("iteration", dim), vals)
+        ds[f"grad_{k}"] = xr.Variable(("iteration", dim), grads)
+    for k in history[0]["constraints"]:
+        ds[f"constraint_{k.replace('.', '_')}"] = xr.Variable(
+            ("iteration",), [h["constraints"][k] for h in history],
+            {"long_name": f"constraint {k} (<= 0 satisfied; the margin to binding)"})
+    ds.attrs["design_config"] = json.dumps(conf.model_dump(mode="json"))
+    return ds
+
+
+def run_study(study: Study, out: Path, resume: bool = False, progress: bool = True, iterations: int | None = None,
+              log=print) -> dict:
+    """Run (or resume) a design study into ``out``: design.nc, best_design.yaml,
+    state.npz (for --resume), impulse_comparison.png.  Returns a summary dict."""
+    import optax
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    conf, scene = study.config, study.scene
+    name = conf.structure
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cap = [scene.config.neighbours.capacity_factor * 1.3]
+
+    def make():
+        return loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=conf.smoothing.members,
+                       sigma=conf.smoothing.sigma, seed=conf.smoothing.seed, capacity_factor=cap[0], with_status=True)
+    f = make()
+    params0 = scene.initial_params()
+    opt = make_optimizer(conf.optimizer)
+    n_iter = iterations or conf.iterations
+    history, start = [], 0
+    if conf.constraints.method == "projection":      # start from a feasible design
+        params0 = project(scene, conf, params0)
+    vars_ = _vars_of(params0, conf)
+    opt_state = opt.init(vars_)
+    state_file = out / "state.npz"
+    if resume:
+        if not state_file.is_file():
+            raise ConfigError(f"--resume: no {state_file} to resume from")
+        saved = np.load(state_file, allow_pickle=False)
+        history = json.loads(str(saved["history"]))
+        leaves, treedef = jax.tree.flatten(opt_state)
+        opt_state = jax.tree.unflatten(treedef, [jnp.asarray(saved[f"opt_{i}"]) for i in range(len(leaves))])
+        vars_ = {k: jnp.asarray(saved[f"var_{k}"], params0["solids"][name][k].dtype) for k in conf.variables}
+        start = len(history)
+        log(f"resuming {out} at iteration {start}")
+
+    impulse0 = None
+    if history:
+        impulse0 = history[0]["impulse"]
+
+    def objective(v, ref):
+        params = with_variables(params0, name, v)
+        imp, status = f(params)
+        part_imp = imp / ref if conf.loss.normalise else imp
+        mat = material(scene, params, name) if scene.walls else 0.0
+        part_mat = conf.loss.material_weight * mat
+        part_pen = penalty(scene, conf, params) if conf.constraints.method == "penalty" else 0.0
+        return part_imp + part_mat + part_pen, (imp, status, part_imp, part_mat, part_pen, mat)
+
+    grad_fn = jax.jit(jax.value_and_grad(objective, has_aux=True))
+
+    def grow():
+        """Re-allocate the neighbour buffers 1.5x larger (an overflow is never accepted)."""
+        nonlocal f, grad_fn
+        if cap[0] > 8.0:
+            raise RuntimeError("the neighbour list keeps overflowing after re-allocation")
+        cap[0] *= 1.5
+        log(f"neighbour list overflowed: re-allocating with capacity factor {cap[0]:.2f}")
+        f = make()
+        grad_fn = jax.jit(jax.value_and_grad(objective, has_aux=True))
+
+    if impulse0 is None:
+        t0 = time.perf_counter()
+        while True:
+            imp0, st0 = jax.jit(f)(params0)
+            if int(st0) & Status.NEIGHBOUR_OVERFLOW:
+                grow()
+                continue
+            break
+        if int(st0):
+            raise RuntimeError(f"the initial design's rollout is not clean: {Status.describe(int(st0))}")
+        impulse0 = float(imp0)
+        log(f"initial design: shore impulse {impulse0:.5g} N s (rollout {time.perf_counter() - t0:.1f} s incl. compile)")
+    ref = jnp.asarray(max(abs(impulse0), 1e-12), jnp.float32 if scene.dtype == "float32" else jnp.float64)
+    cols = [TextColumn("iter {task.completed}/{task.total}"), BarColumn(),
+            TextColumn("loss {task.fields[loss]:.5g}  |g| {task.fields[gnorm]:.3g}  {task.fields[sec]:.1f} s/iter"),
+            TimeRemainingColumn()]
+    with Progress(*cols, disable=not progress) as bar:
+        task = bar.add_task("design", total=n_iter, completed=start, loss=float("nan"), gnorm=float("nan"), sec=0.0)
+        for it in range(start, n_iter):
+            t0 = time.perf_counter()
+            while True:
+                (loss, aux), grad = grad_fn(vars_, ref)
+                imp, status, p_imp, p_mat, p_pen, mat = aux
+                jax.block_until_ready(grad)
+                if int(status) & Status.NEIGHBOUR_OVERFLOW:
+                    grow()
+                    continue
+                break
+            gnorm = float(optax.global_norm(grad))
+            params = with_variables(params0, name, vars_)
+            cons = {k: float(v) for k, v in constraint_values(scene, conf, params).items()}
+            rec = {"loss": float(loss), "impulse": float(imp), "status": int(status),
+                   "parts": {"impulse": float(p_imp), "material": float(p_mat), "penalty": float(p_pen)},
+                   "material": float(mat), "grad_norm": gnorm,
+                   "params": {k: np.asarray(v).tolist() for k, v in vars_.items()},
+                   "grad": {k: np.asarray(g).tolist() for k, g in grad.items()},
+                   "constraints": cons}
+            if int(status) or not np.isfinite(gnorm):
+                rec["wall_time"] = time.perf_counter() - t0
+                history.append(rec)
+                _save(out, history, conf, vars_, opt_state)
+                raise RuntimeError(f"iteration {it}: the rollout went bad ({Status.describe(int(status))}, "
+                                   f"|g| = {gnorm:g}); design.nc keeps the iterations up to it")
+            updates, opt_state = opt.update(grad, opt_state, vars_)
+            new = optax.apply_updates(vars_, updates)
+            if conf.constraints.method == "projection":
+                new = _vars_of(project(scene, conf, with_variables(params0, name, new)), conf)
+            else:   # bounds are always enforced by clipping
+                new = {k: jnp.clip(v, jnp.asarray(conf.variables[k].lower, v.dtype),
+                                   jnp.asarray(conf.variables[k].upper, v.dtype)) for k, v in new.items()}
+            rec["wall_time"] = time.perf_counter() - t0
+            history.append(rec)
+            vars_ = new
+            _save(out, history, conf, vars_, opt_state)
+            bar.update(task, completed=it + 1, loss=float(loss), gnorm=gnorm, sec=rec["wall_time"])
+            if not progress:
+                log(f"iter {it:3d}  loss {float(loss):.5g}  impulse {float(imp):.5g} N s  |g| {gnorm:.3g}  "
+                    f"{rec['wall_time']:.1f} s")
+    best = min(range(len(history)), key=lambda i: history[i]["loss"])
+    best_vars = {k: np.asarray(history[best]["params"][k]) for k in conf.variables}
+    _write_best(study, out, best_vars)
+    summary = {"iterations": len(history), "initial_impulse": history[0]["impulse"],
+               "best_iteration": best, "best_impulse": history[best]["impulse"],
+               "ratio": history[best]["impulse"] / history[0]["impulse"], "best_params": {k: v.tolist() for k, v in best_vars.items()}}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _save(out, history, conf, vars_, opt_state):
+    """design.nc and the resume state, each written atomically."""
+    _atomic_write(design_dataset(history, conf), out / "design.nc")
+    leaves = jax.tree.leaves(opt_state)
+    arrays = {f"opt_{i}": np.asarray(a) for i, a in enumerate(leaves)}
+    arrays.update({f"var_{k}": np.asarray(v) for k, v in vars_.items()})
+    fd, tmp = tempfile.mkstemp(suffix=".npz", dir=out)
+    os.close(fd)
+    try:
+        np.savez(tmp, history=np.asarray(json.dumps(history)), **arrays)
+        os.replace(tmp, out / "state.npz")
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def best_scene_dict(study: Study, best_vars: dict) -> dict:
+    """The scene config (raw dict) with the structure set to a design's parameters."""
+    raw = copy.deepcopy(study.scene_raw)
+    solid = next(s for s in raw["solids"] if s["name"] == study.config.structure)
+    shape = solid["shape"]
+    for k, v in best_vars.items():
+        v = np.asarray(v, float)
+        if k == "half_length":
+            shape["length"] = float(2 * v)
+        elif k == "angle":
+            shape["angle"] = float(np.rad2deg(v))
+        elif k == "center" and shape["type"] in ("box", "rounded_box"):
+            half = 0.5 * (np.asarray(shape["upper"]) - np.asarray(shape["lower"]))
+            shape["lower"], shape["upper"] = (v - half).tolist(), (v + half).tolist()
+        elif k == "half_size":
+            c = 0.5 * (np.asarray(shape["upper"]) + np.asarray(shape["lower"]))
+            shape["lower"], shape["upper"] = (c - v).tolist(), (c + v).tolist()
+        else:
+            shape[k] = v.tolist() if v.ndim else float(v)
+    parse_config(raw)            # the best design must be a valid scene
+    return raw
+
+
+def _write_best(study, out, best_vars):
+    raw = best_scene_dict(study, best_vars)
+    text = ("# best design found by `sphjax optimize " + str(study.path) + "`; run it with\n"
+            f"#   sphjax run {out / 'best_design.yaml'}\n" + yaml.safe_dump(raw, sort_keys=False))
+    # the coast paths were resolved to absolute paths on loading, so the file runs from anywhere
+    (out / "best_design.yaml").write_text(text)
+
+
+def shore_profile(study: Study, params) -> tuple[np.ndarray, np.ndarray]:
+    """(bin centres along the shore's first bin axis, normal impulse per bin) of the
+    design objective's rollout at ``params`` (the plain rollout, no ensemble)."""
+    c = study.config
+    f = loss_fn(study.scene, c.loss.kind, c.loss.part, structure=c.structure)
+    st = jax.jit(f.final_state)(params)
+    scene = f.scene
+    part = c.loss.part or impulse.shore_name(scene)
+    k = impulse.part_index(scene, part)
+    grid = impulse.layout(scene)[k]
+    bins = np.asarray(st.records["normal_impulse"][k])[: grid.n_bins].reshape(grid.shape)
+    while bins.ndim > 1:
+        bins = bins.sum(axis=-1)
+    return grid.centres(0), bins
+
+
+def comparison_figure(study: Study, summary: dict, path) -> Path:
+    """Shore impulse per bin for the initial and the best design (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    p0 = study.scene.initial_params()
+    best = with_variables(p0, study.config.structure,
+                          {k: jnp.asarray(v, p0["solids"][study.config.structure][k].dtype)
+                           for k, v in summary["best_params"].items()})
+    x0, b0 = shore_profile(study, p0)
+    x1, b1 = shore_profile(study, best)
+    axis = "xyz"[impulse.layout(study.scene)[impulse.part_index(study.scene, study.config.loss.part or
+                                                                impulse.shore_name(study.scene))].axes[0]]
+    fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+    ax.step(x0, b0, where="mid", label=f"initial design (total {b0.sum():.4g} N s)")
+    ax.step(x1, b1, where="mid", label=f"best design, iteration {summary['best_iteration']} (total {b1.sum():.4g} N s)")
+    ax.set_xlabel(f"{axis} along the shore (m)")
+    ax.set_ylabel("normal impulse per bin (N s" + (" per m)" if study.scene.dim == 2 else ")"))
+    ax.set_title(f"shore impulse, {study.scene.name}: ratio {b1.sum() / max(b0.sum(), 1e-30):.3f}")
+    ax.legend()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

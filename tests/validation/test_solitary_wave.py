@@ -1,0 +1,70 @@
+"""Solitary wave on a flat bed (issue 3): configs/solitary_wave_2d.yaml, H/d = 0.1, at the
+modest resolution d/dx = 14 (dt_factor 0.3, ~90 s on one core), run while the crest travels 10 d.
+
+How it is measured: the surface elevation is the particles' volume per unit length,
+Gaussian-smoothed over 8 dx (sphjax.recorders.surface_elevation), and the crest is the
+vertex of a parabola fitted within 8 dx of its maximum (recorders.wave_crest).  The
+celerity is the least-squares slope of x_crest(t) over all frames; the amplitude change
+compares the last crest height with the first, both measured the same way.
+Measured (2026-12-12, experiments/validation/solitary_wave.py --dt-factor 0.3): d/dx = 14
+(this test): celerity +2.1 % of sqrt(g (d + H)), amplitude -5.4 % over 10.0 d of travel;
+d/dx = 20: +1.8 %, -9.1 %.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sphjax
+from sphjax.recorders import wave_crest
+from sphjax.waves import solitary_celerity, solitary_surface
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "configs" / "solitary_wave_2d.yaml"
+DEPTH, HEIGHT, CREST, LENGTH = 0.1, 0.01, 0.9, 2.8     # m, as in the config
+SPACING = DEPTH / 14
+OVERRIDES = [f"particles.spacing={SPACING!r}", "solver.dt_factor=0.3"]
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def wave():
+    scene = sphjax.load_scene(CONFIG, OVERRIDES)
+    result = sphjax.run(scene)
+    x = np.arange(0.0, LENGTH, 0.25 * SPACING)
+    xc, hc = wave_crest(result.frames["position"], SPACING, x, DEPTH, bounds=(0.0, LENGTH))
+    return scene, result, xc, hc
+
+
+def test_initial_fill_carries_the_wave_volume():
+    scene = sphjax.load_scene(CONFIG, OVERRIDES)
+    n_still = int(round(LENGTH * DEPTH / SPACING**2))
+    x = np.linspace(0, LENGTH, 20001)
+    wave_volume = np.trapezoid(solitary_surface(x, HEIGHT, DEPTH, CREST), x) / SPACING**2
+    assert abs(scene.n_particles - n_still - wave_volume) <= 1.0
+
+
+def test_celerity_matches_sqrt_g_d_plus_h(wave):
+    scene, result, xc, _ = wave
+    t = result.frames["time"]
+    assert xc[-1] - xc[0] > 9.0 * DEPTH                  # it did travel ~10 d
+    c = np.polyfit(t, xc, 1)[0]
+    g = float(np.linalg.norm(scene.gravity))
+    c_exact = solitary_celerity(HEIGHT, DEPTH, g)
+    lines = [ln for ln in (ROOT / "tests" / "data" / "solitary_wave_params.csv").read_text().splitlines()
+             if ln.strip() and not ln.startswith("#")]
+    cols = lines[0].split(",")
+    ref = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    row = ref[np.isclose(ref[:, cols.index("H_over_d")], HEIGHT / DEPTH)][0]
+    assert np.isclose(c_exact / np.sqrt(g * DEPTH), row[cols.index("c_over_sqrt_gd_Rayleigh")], rtol=1e-5)
+    assert abs(c / c_exact - 1) < 0.03, f"celerity {c:.4f} m/s vs {c_exact:.4f} m/s"
+
+
+def test_amplitude_is_preserved(wave):
+    _, result, _, hc = wave
+    change = hc[-1] / hc[0] - 1
+    assert -0.10 < change < 0.02, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
+    assert np.all(result.frames["status"] == 0) and result.error is None
