@@ -280,7 +280,28 @@ def _tangential_gain(scene, params, fields):
         tang = tang - qtt
     vol = fields["mass"] / fields["density"]
     fluid = lat.moment * eye + vol[:, None, None] * ghost   # M_F, positive definite
-    return -vol[:, None, None] * tang @ jnp.linalg.inv(fluid)
+    return -vol[:, None, None] * tang @ _inverse_small(fluid)
+
+
+def _inverse_small(m):
+    """Inverse of a batch (N, D, D) of 2x2 or 3x3 matrices by the adjugate.
+
+    Not ``jnp.linalg.inv``: on XLA:CPU its batched LAPACK LU splits the batch over the
+    intra-op thread pool from inside the running computation, which deadlocked a 3D run of
+    8.5k particles on 2 cores (all threads waiting in jax::ParallelBatchMap); the closed
+    form is also cheaper for D <= 3 and fuses with its neighbours."""
+    if m.shape[-1] == 2:
+        a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
+        det = a * d - b * c
+        adj = jnp.stack([jnp.stack([d, -b], -1), jnp.stack([-c, a], -1)], -2)
+        return adj / det[:, None, None]
+    if m.shape[-1] == 3:
+        c0 = jnp.cross(m[:, 1], m[:, 2])
+        c1 = jnp.cross(m[:, 2], m[:, 0])
+        c2 = jnp.cross(m[:, 0], m[:, 1])
+        det = jnp.sum(m[:, 0] * c0, axis=-1)
+        return jnp.stack([c0, c1, c2], axis=-1) / det[:, None, None]
+    return jnp.linalg.inv(m)
 
 
 @dataclasses.dataclass(frozen=True)
