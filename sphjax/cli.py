@@ -20,8 +20,6 @@ def _out_dir(args, conf) -> Path:
 
 def cmd_run(args) -> int:
     from sphjax.config import ConfigError, load_config
-    from sphjax.io import write_netcdf
-    from sphjax.runner import SimulationUnstable, run
     from sphjax.scene import build_scene
 
     try:
@@ -38,28 +36,7 @@ def cmd_run(args) -> int:
         print(note)
     print(f"scene {scene.name}: {scene.n_particles} particles, dt = {scene.dt:.4g} s, "
           f"{scene.n_frames} frames x {scene.steps_per_frame} steps -> {out}")
-    code = 0
-    try:
-        result = run(scene, progress=not args.no_progress)
-    except SimulationUnstable as e:
-        print(f"error: {e}", file=sys.stderr)
-        result, code = e.result, 3
-    # write into a temporary sibling, then move into place: no partial directory on failure
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write_netcdf(result.to_xarray(), tmp / "result.nc")
-        imp = result.impulse_dataset()
-        if imp is not None:
-            write_netcdf(imp, tmp / "impulse.nc")
-        (tmp / "config.yaml").write_text(yaml.safe_dump(scene.config.model_dump(mode="json"), sort_keys=False))
-        (tmp / "summary.txt").write_text(result.summary() + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
+    result, code = _run_into(scene, out, progress=not args.no_progress)
     print(result.summary())
     print(f"wrote {out / 'result.nc'}" + (f" and {out / 'impulse.nc'}" if result.records else ""))
     return code
@@ -115,7 +92,8 @@ def cmd_optimize(args) -> int:
 
 
 def _run_into(scene, out: Path, progress: bool):
-    """Run a scene into ``out`` (result.nc, impulse.nc, config.yaml, summary.txt), atomically."""
+    """Run a scene into ``out`` (result.nc, impulse.nc, config.yaml, summary.txt), written into a
+    temporary sibling and moved into place, so a failure leaves no partial directory."""
     from sphjax.io import write_netcdf
     from sphjax.runner import SimulationUnstable, run
     code = 0
