@@ -1,42 +1,60 @@
-"""What each effect costs: step time of the 2D dam break with and without each effect,
-measured side by side in one run (median of repeats), printed as a markdown table.
+"""What each effect costs: the step time of a scene with and without each effect, measured
+side by side in one run (interleaved calls, median of repeats), printed as markdown tables.
 
-    python experiments/effect_costs.py [--spacing 0.0008] [--repeats 5] [--steps 200]
+Two scenes:
+
+* the 2D dam break (the benchmark scene of ``sphjax bench``, scaled to ``--particles`` and
+  released with the design maximum speed so the Verlet list is rebuilt as in the developed
+  flow): every effect removed in turn, the alternatives swapped in, and the optional
+  effects (impulse record, particle shifting, damping zone) added in turn;
+* the 2D tsunami on the Synolakis beach (configs/tsunami_beach_2d.yaml, a terrain-grid
+  coast): with and without the shore-impulse record, the recording overhead of issue 3
+  (target <= 1.10).
+
+    python experiments/effect_costs.py [--particles 20000] [--repeats 7] [--steps 100]
+        [--json experiments/out/effect_costs.json]
+
+Each variant is compiled ahead of time (a ``lax.scan`` of ``--steps`` steps); compile time
+is not in the figures.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
+from pathlib import Path
 
 import jax
 
 import sphjax
-from sphjax.config import apply_overrides
+from sphjax.bench import scaled_scene
 from sphjax.simulate import build
 
-BASE = "configs/dam_break_2d.yaml"
+ROOT = Path(__file__).resolve().parents[1]
 FULL = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"]
-VARIANTS = {
-    "all effects (reference)": FULL,
-    "without viscosity.artificial": [e for e in FULL if e != "viscosity.artificial"],
-    "without density_diffusion.molteni": [e for e in FULL if e != "density_diffusion.molteni"],
-    "density_diffusion.fourtakas instead of molteni": [e if e != "density_diffusion.molteni" else "density_diffusion.fourtakas" for e in FULL],
-    "viscosity.laminar instead of artificial": [e if e != "viscosity.artificial" else "viscosity.laminar" for e in FULL],
-    "without gravity": [e for e in FULL if e != "gravity"],
-}
 
 
-def _stepper(effects, spacing, steps):
-    import yaml
-    raw = yaml.safe_load(open(BASE))
-    raw = apply_overrides(raw, [f"particles.spacing={spacing}", "material.viscosity=1e-6"])
-    raw["effects"] = effects
-    if "gravity" not in effects:
-        raw["eos"]["max_speed"] = 1.5
-    scene = sphjax.build_scene(sphjax.parse_config(raw))
+def dam_break_variants() -> dict:
+    swap = lambda old, new: [new if e == old else e for e in FULL]
+    return {
+        "all five (reference)": (FULL, []),
+        "- viscosity.artificial": ([e for e in FULL if e != "viscosity.artificial"], []),
+        "- density_diffusion.molteni": ([e for e in FULL if e != "density_diffusion.molteni"], []),
+        "- walls (particles only clamped)": ([e for e in FULL if e != "walls"], []),
+        "- gravity": ([e for e in FULL if e != "gravity"], []),
+        "viscosity.laminar for artificial": (swap("viscosity.artificial", "viscosity.laminar"),
+                                             ["material.viscosity=1e-6"]),
+        "density_diffusion.fourtakas for molteni": (swap("density_diffusion.molteni", "density_diffusion.fourtakas"), []),
+        "+ impulse (shore-impulse record)": (FULL + ["impulse"], []),
+        "+ shifting": (FULL + ["shifting"], []),
+        "+ damping (sponge zone)": (FULL + ["damping"], ["damping.axis=0", "damping.start=0.15", "damping.end=0.2286"]),
+    }
+
+
+def _compiled(scene, steps):
     sim = build(scene)
-    params, state, nbrs = sim.init()
+    params, state, nbrs = sim.init(capacity_factor=1.5)
 
     def many(params, state, nbrs):
         def body(c, _):
@@ -46,30 +64,70 @@ def _stepper(effects, spacing, steps):
         return state, nbrs
 
     fn = jax.jit(many).lower(params, state, nbrs).compile()
-    return scene, lambda: jax.block_until_ready(fn(params, state, nbrs))
+    jax.block_until_ready(fn(params, state, nbrs))
+    return lambda: jax.block_until_ready(fn(params, state, nbrs))
+
+
+def measure(runners: dict, repeats: int, steps: int) -> dict:
+    """name -> median step time (s), interleaved so that machine noise hits all alike."""
+    times = {name: [] for name in runners}
+    for _ in range(repeats):
+        for name, fn in runners.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append((time.perf_counter() - t0) / steps)
+    return {name: statistics.median(v) for name, v in times.items()}
+
+
+def table(title: str, med: dict, ref: str) -> str:
+    lines = [title, "", "| variant | step time (ms) | ratio to reference |", "| --- | ---: | ---: |"]
+    for name, t in med.items():
+        lines.append(f"| {name} | {1e3 * t:.2f} | {t / med[ref]:.3f} |")
+    return "\n".join(lines)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--spacing", type=float, default=0.0008, help="dx in m (0.0008 gives ~10k particles)")
-    ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--steps", type=int, default=200)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--particles", type=int, default=20000, help="dam-break size")
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--steps", type=int, default=100, help="steps per timed call")
+    ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
-    runners = {name: _stepper(eff, args.spacing, args.steps) for name, eff in VARIANTS.items()}
-    times = {name: [] for name in runners}
-    for _ in range(args.repeats):              # interleaved so that machine noise hits all alike
-        for name, (_, fn) in runners.items():
-            t0 = time.perf_counter()
-            fn()
-            times[name].append((time.perf_counter() - t0) / args.steps)
-    ref = statistics.median(times["all effects (reference)"])
-    n = next(iter(runners.values()))[0].n_particles
-    print(f"2D dam break, {n} particles, float32, median of {args.repeats} x {args.steps} steps")
-    print("| variant | step time (ms) | ratio to all effects |")
-    print("| --- | ---: | ---: |")
-    for name in runners:
-        med = statistics.median(times[name])
-        print(f"| {name} | {1e3 * med:.3f} | {med / ref:.3f} |")
+    results = {}
+
+    runners, n_dam = {}, None
+    for name, (effects, extra) in dam_break_variants().items():
+        overrides = [f"effects=[{', '.join(effects)}]"] + extra
+        if "gravity" not in effects:
+            overrides.append("eos.max_speed=1.5")
+        scene, _ = scaled_scene(2, args.particles, "float32", None, args.steps, overrides)
+        n_dam = scene.n_particles
+        runners[name] = _compiled(scene, args.steps)
+    med = measure(runners, args.repeats, args.steps)
+    results["dam_break"] = {"particles": n_dam, "step_s": med}
+    print(table(f"2D dam break, {n_dam} particles, float32, median of {args.repeats} calls of {args.steps} steps",
+                med, "all five (reference)"))
+    print()
+
+    path = ROOT / "configs" / "tsunami_beach_2d.yaml"
+    base = sphjax.load_scene(path)
+    effects = list(base.config.effects)
+    runners = {}
+    for name, eff in {"tsunami_beach_2d as configured": effects,
+                      "+ impulse (shore-impulse record)": effects + ["impulse"]}.items():
+        scene = sphjax.load_scene(path, [f"effects=[{', '.join(eff)}]"])
+        runners[name] = _compiled(scene, args.steps)
+    med = measure(runners, args.repeats, args.steps)
+    results["tsunami_beach_2d"] = {"particles": base.n_particles, "step_s": med}
+    print(table(f"2D tsunami on the Synolakis beach, {base.n_particles} particles, float32, "
+                f"median of {args.repeats} calls of {args.steps} steps", med, "tsunami_beach_2d as configured"))
+    ratio = med["+ impulse (shore-impulse record)"] / med["tsunami_beach_2d as configured"]
+    print(f"\nrecording overhead (impulse on / off, tsunami_beach_2d): {ratio:.3f}")
+    results["recording_overhead"] = ratio
+    results["environment"] = __import__("sphjax.bench", fromlist=["environment"]).environment()
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=2))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Command line: ``sphjax run CONFIG``, ``sphjax bench``."""
+"""Command line: ``sphjax run CONFIG``, ``sphjax bench``, ``sphjax study accuracy-cost``."""
 from __future__ import annotations
 
 import argparse
@@ -186,6 +186,14 @@ def cmd_bench(args) -> int:
     return bench_main(args.extra)
 
 
+STUDIES = {"accuracy-cost": "sphjax.accuracy_cost"}
+
+
+def cmd_study(args) -> int:
+    import importlib
+    return importlib.import_module(STUDIES[args.study]).main(args.extra)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="sphjax", description="Differentiable SPH in JAX")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -226,7 +234,15 @@ def main(argv=None) -> int:
     b = sub.add_parser("bench", help="forward particle-steps per second (see experiments/bench.py)")
     b.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the benchmark")
     b.set_defaults(func=cmd_bench)
+    st = sub.add_parser("study", help="parameter studies: accuracy-cost (error vs wall time of the scheme's choices)")
+    st.add_argument("study", choices=sorted(STUDIES), help="which study")
+    st.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the study (see its --help)")
+    st.set_defaults(func=cmd_study)
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["study"] and len(argv) >= 2 and argv[1] in STUDIES:
+        # the study parses its own options (argparse.REMAINDER cannot start with one)
+        import importlib
+        return importlib.import_module(STUDIES[argv[1]]).main(argv[2:])
     if argv[:1] == ["bench"]:
         # the benchmark parses its own options (argparse.REMAINDER cannot start with one)
         from sphjax.bench import main as bench_main

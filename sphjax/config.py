@@ -355,13 +355,49 @@ class Solver(_Model):
     chunk_frames: int = Field(5, ge=1)
 
 
+class Wavemaker(_Model):
+    """Piston wavemaker for the ``wavemaker.piston`` effect: a vertical wall that replaces the
+    domain's lower x face and moves along +x.  ``type: goring`` follows Goring's (1978)
+    solitary-wave motion for a wave of ``height`` H on ``depth`` d (default: the water depth
+    of the first water region), phase offset ``x0`` (m, default arccosh(10)/k: the paddle
+    starts at 1 % of H); ``type: series`` follows the (t, x) rows of the CSV ``file``
+    (linear in between, at rest before the first and after the last row).  The displacement
+    is added to the rest ``position`` (m, default the domain's lower x bound)."""
+    type: Literal["goring", "series"] = "goring"
+    height: Optional[float] = Field(None, gt=0)
+    depth: Optional[float] = Field(None, gt=0)
+    x0: Optional[float] = Field(None, gt=0)
+    file: Optional[str] = None
+    position: Optional[float] = None
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.type == "goring" and self.height is None:
+            raise ValueError("a goring wavemaker needs the wave height")
+        if self.type == "series" and not self.file:
+            raise ValueError("a series wavemaker needs a file of (t, x) rows")
+        if self.type == "goring" and self.file:
+            raise ValueError("file is for type: series (a goring paddle computes its own motion)")
+        return self
+
+
+OUTPUT_FIELDS = ("colour", "free_surface")
+
+
 class Output(_Model):
+    """Where a run goes and which optional per-particle fields ``result.nc`` gets besides the
+    state: ``colour`` (the SPH colour function c_i = sum_j V_j W_ij, the walls' ghosts
+    included) and ``free_surface`` (1 where c_i < ``free_surface_threshold``; by default
+    midway between the bulk value 1 and that of the top layer under a flat surface, which
+    depends on the kernel and h/dx: 0.90 for Wendland C2 at h = 1.3 dx)."""
     dir: Optional[str] = None
+    fields: list[Literal["colour", "free_surface"]] = []
+    free_surface_threshold: Optional[float] = Field(None, gt=0, lt=1)
 
 
 EFFECT_NAMES = ("gravity", "pressure", "viscosity.artificial", "viscosity.laminar",
                 "density_diffusion.molteni", "density_diffusion.fourtakas", "walls",
-                "damping", "shifting", "impulse")
+                "damping", "shifting", "impulse", "wavemaker.piston")
 
 
 class SceneConfig(_Model):
@@ -385,6 +421,7 @@ class SceneConfig(_Model):
     shifting: Shifting = Shifting()
     damping: Damping = Damping()
     impulse: Impulse = Impulse()
+    wavemaker: Optional[Wavemaker] = None
     neighbours: Neighbours = Neighbours()
     solver: Solver
     output: Output = Output()
@@ -454,6 +491,13 @@ class SceneConfig(_Model):
             raise ValueError("material.viscosity must be > 0 for the viscosity.laminar effect")
         if "damping" in self.effects and self.damping.axis >= d:
             raise ValueError(f"damping.axis = {self.damping.axis} but dim is {d}")
+        if "wavemaker.piston" in self.effects:
+            if self.wavemaker is None:
+                raise ValueError("wavemaker: the wavemaker.piston effect needs a wavemaker section")
+            if "walls" not in self.effects:
+                raise ValueError("effects: the wavemaker.piston effect is a moving wall and needs the walls effect")
+            if self.domain is None or self.periodic[0]:
+                raise ValueError("wavemaker: the piston replaces the domain's lower x wall, so x must not be periodic")
         if "gravity" in self.effects and self.gravity is None:
             raise ValueError("gravity: the gravity effect needs a gravity vector")
         return self
@@ -537,6 +581,9 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> SceneCo
     except yaml.YAMLError as e:
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {e}") from None
     raw = apply_overrides(raw or {}, overrides or [])
+    maker = raw.get("wavemaker") if isinstance(raw, dict) else None
+    if isinstance(maker, dict) and isinstance(maker.get("file"), str):
+        maker["file"] = resolve_data_path(maker["file"], path.parent)
     coast = raw.get("coast") if isinstance(raw, dict) else None
     if isinstance(coast, dict):
         for key in ("mesh", "raster", "profile"):

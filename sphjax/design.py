@@ -290,7 +290,9 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
       structure: the designed solid; if given the fluid is filled as if it were absent
         and what the current shape displaces is removed (:func:`displaced_mass`).
       members, sigma, seed: ensemble smoothing (mean over ``members`` rollouts with
-        initial positions jittered by ``sigma`` spacings); 1 member = the plain rollout.
+        initial positions jittered by ``sigma`` spacings, drawn from ``seed``); sigma = 0
+        (or 1 member and sigma = 0) is the plain rollout, 1 member with sigma > 0 one
+        jittered rollout.
       capacity_factor: neighbour-buffer head-room (the ensemble shares one allocation).
       with_status: return ``(loss, status)``, status the OR of the members' bitmasks
         (non-zero: the rollout was not clean and its gradient is not to be trusted).
@@ -306,7 +308,7 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
     _, state0, nbrs0 = sim.init(capacity_factor=capacity_factor if capacity_factor else 1.5)
     n_frames = scene.n_frames
     rng = np.random.default_rng(seed)
-    jitter = rng.normal(size=(members,) + state0.position.shape) * sigma * scene.spacing if members > 1 else None
+    jitter = rng.normal(size=(members,) + state0.position.shape) * sigma * scene.spacing if sigma > 0 else None
 
     def one(params, offset):
         st = state0
@@ -330,13 +332,22 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
         st = one(params, offset)
         return impulse.shore_impulse(scene, st.records, kind, part), st.status
 
-    def f(params):
-        if jitter is None:
+    def with_jitter(params, offsets):
+        """The loss with explicit initial-position offsets: ``offsets`` (M, N, D) in m (one
+        rollout per member, averaged) or None (the plain rollout).  Jitting this once
+        serves every draw of the same size."""
+        if offsets is None:
             loss, status = one_loss(params, None)
         else:
-            losses, statuses = jax.vmap(lambda o: one_loss(params, o))(jnp.asarray(jitter, state0.position.dtype))
+            losses, statuses = jax.vmap(lambda o: one_loss(params, o))(jnp.asarray(offsets, state0.position.dtype))
             loss, status = jnp.mean(losses), jax.lax.reduce(statuses, np.int32(0), jax.lax.bitwise_or, (0,))
         return (loss, status) if with_status else loss
+
+    def f(params):
+        return with_jitter(params, jitter)
+    f.with_jitter = with_jitter
+    f.draw_offsets = lambda m, sig, sd: (np.random.default_rng(sd).normal(size=(m,) + state0.position.shape)
+                                         * sig * scene.spacing)
     f.scene = scene
     f.simulation = sim
     f.final_state = lambda params: one(params, None)      # the plain rollout's last state (records)
@@ -466,7 +477,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
 
     def make():
         return loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=conf.smoothing.members,
-                       sigma=conf.smoothing.sigma, seed=conf.smoothing.seed, capacity_factor=cap[0], with_status=True)
+                       sigma=conf.smoothing.sigma if conf.smoothing.members > 1 else 0.0, seed=conf.smoothing.seed, capacity_factor=cap[0], with_status=True)
     f = make()
     params0 = scene.initial_params()
     opt = make_optimizer(conf.optimizer)

@@ -137,8 +137,10 @@ def accumulate(scene, records, contact_impulse, body_acc, position, mass, pressu
     seg = (_bin_index(parts, contact) + nb * jnp.arange(n_parts)[None, :]).reshape(-1)
     total = n_parts * nb
     dim = scene.dim
-    bin_force = jax.ops.segment_sum(force.reshape(-1, dim), seg, total).reshape(n_parts, nb, dim)
-    bin_normal = jax.ops.segment_sum(normal.reshape(-1), seg, total).reshape(n_parts, nb)
+    # force and normal force binned in one scatter (each scatter is a serial loop on CPU)
+    packed = jnp.concatenate([force, normal[..., None]], axis=-1).reshape(-1, dim + 1)
+    binned = jax.ops.segment_sum(packed, seg, total).reshape(n_parts, nb, dim + 1)
+    bin_force, bin_normal = binned[..., :dim], binned[..., dim]
     near = d < scene.smoothing_length
     wall_p = jnp.where(near, pressure[:, None], 0.0).reshape(-1)
     bin_p = jax.ops.segment_max(wall_p, seg, total).reshape(n_parts, nb)

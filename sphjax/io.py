@@ -28,6 +28,24 @@ def to_dataset(result) -> xr.Dataset:
         arr = f[name]
         d = ("time", "particle", "dim") if arr.ndim == 3 else ("time", "particle")
         data[name] = xr.Variable(d, arr, attrs={"units": units, "long_name": long})
+    requested = s.config.output.fields
+    if requested:
+        from sphjax.recorders import colour_frames, free_surface, surface_threshold
+        colour = colour_frames(s, f)
+        threshold = surface_threshold(s)
+        if "colour" in requested:
+            data["colour"] = xr.Variable(("time", "particle"), colour.astype(np.float32), attrs={
+                "units": "1", "long_name": "SPH colour function sum_j V_j W_ij (wall ghosts included)"})
+        if "free_surface" in requested:
+            data["free_surface"] = xr.Variable(("time", "particle"), free_surface(colour, threshold).astype(np.int8), attrs={
+                "units": "1", "long_name": f"free-surface particle (colour < {threshold:.3f})",
+                "threshold": threshold})
+    if s.wavemaker is not None:
+        paddle = np.asarray([np.asarray(s.wavemaker.at(float(t))) for t in f["time"]], float)
+        data["paddle_position"] = xr.Variable(("time",), paddle[:, 0], attrs={
+            "units": "m", "long_name": "wavemaker paddle position x"})
+        data["paddle_velocity"] = xr.Variable(("time",), paddle[:, 1], attrs={
+            "units": "m s-1", "long_name": "wavemaker paddle velocity"})
     data["status"] = xr.Variable(("time",), f["status"].astype(np.int32),
                                  attrs={"long_name": "status bitmask (0 = ok)", "units": "1"})
     ds = xr.Dataset(data, coords={

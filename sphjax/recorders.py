@@ -140,7 +140,8 @@ def probe_pressure(frames: dict, point, h: float, mass=None, kernel: str = "wend
 
 
 def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, level: float, floor: float = 0.0,
-                      width: float | None = None, bounds: tuple | None = None, axis: int = 0) -> np.ndarray:
+                      width: float | None = None, bounds: tuple | None = None, axis: int = 0,
+                      volume: np.ndarray | None = None) -> np.ndarray:
     """Free-surface elevation of 2D water over a flat floor from the particles' volume.
 
     The water column's height at ``x`` is the particles' area per unit length, smoothed
@@ -160,6 +161,10 @@ def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, leve
       width: Gaussian standard deviation, m (default 8 dx).
       bounds: (x_min, x_max) end walls of the channel, m, or None.
       axis: horizontal axis (0).
+      volume: each particle's area m_j / rho_j, m^2, (T, N) or (N,) (default dx^2 each).  With
+        it, compression does not count as elevation: a weakly compressible run's pressure
+        waves change the particles per unit length by ~ U / c0 (about 1 % under a wavemaker
+        paddle), which the particle count alone reads as a surface rise of 1 % of the depth.
 
     Returns:
       (T, B) elevation eta in m ((B,) for a single frame).
@@ -170,12 +175,17 @@ def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, leve
     x = np.asarray(x, float)
     sigma = 8.0 * spacing if width is None else float(width)
     out = np.empty((frames.shape[0], x.size))
+    if volume is None:
+        vols = np.full(frames.shape[:2], spacing**2)
+    else:
+        vols = np.broadcast_to(np.asarray(volume, float).reshape((-1,) + frames.shape[1:2]), frames.shape[:2])
     for k, p in enumerate(frames):
-        px = p[:, axis]
+        px, vk = p[:, axis], vols[k]
         if bounds is not None:
             px = np.concatenate([px, 2 * bounds[0] - px, 2 * bounds[1] - px])
+            vk = np.concatenate([vk, vk, vk])
         g = np.exp(-0.5 * ((x[:, None] - px[None, :]) / sigma) ** 2) / (np.sqrt(2 * np.pi) * sigma)
-        out[k] = g.sum(axis=1) * spacing**2 + floor - level
+        out[k] = g @ vk + floor - level
     return out[0] if single else out
 
 
@@ -225,3 +235,106 @@ def shoreline(positions: np.ndarray, spacing: float, axis: int = 0, vertical: in
         i = int(np.argmax(body[:, axis]))
         out[k] = body[i, axis], body[i, vertical]
     return out
+
+
+# ------------------------------------------------------------------ colour and free surface
+def _params_at(scene, time: float) -> dict:
+    """The scene's params with the wall state at ``time`` (the piston's position), host side."""
+    params = scene.initial_params()
+    if scene.wavemaker is not None:
+        x, u = scene.wavemaker.at(float(time))
+        params = {**params, "wavemaker": {"position": np.float64(x), "velocity": np.float64(u)}}
+    return params
+
+
+def _tree_points(scene, position: np.ndarray):
+    """Positions mapped for a k-d tree that wraps the scene's periodic axes: (points (N, D),
+    boxsize (D,) or None).  A non-periodic axis gets a box too large to wrap."""
+    per = np.asarray(scene.periodic, bool)
+    if not per.any():
+        return position, None
+    lo, hi = np.asarray(scene.lower, float), np.asarray(scene.upper, float)
+    ext = hi - lo
+    pad = ext + 4.0 * scene.cutoff
+    box = np.where(per, ext, 3.0 * ext + 8.0 * scene.cutoff)
+    pts = np.where(per, np.mod(position - lo, ext), position - lo + pad)
+    return np.clip(pts, 0.0, np.nextafter(box, 0.0)), box
+
+
+def colour_field(scene, position: np.ndarray, density: np.ndarray, mass=None, time: float = 0.0) -> np.ndarray:
+    """SPH colour function of every particle at one instant, walls included.
+
+    c_i = sum_j V_j W(|x_i - x_j|, h) (self included, V_j = m_j / rho_j, the scene's pressure
+    kernel) plus the share of the kernel that the walls' virtual mirror lattice fills
+    (:func:`sphjax.effects.walls.cut_fraction`), so c is ~1 in the bulk *and* against walls,
+    and falls towards ~0.5 on a flat free surface (less at corners and on spray).
+
+    Args:
+      scene: the scene of the run.
+      position: (N, D) m.  density: (N,) kg/m^3.
+      mass: particle mass, kg, scalar or (N,) (default the scene's lattice mass).
+      time: the instant, s (where the wavemaker's paddle stands).
+
+    Returns:
+      (N,) colour c_i, dimensionless.
+    """
+    import jax.numpy as jnp
+
+    from sphjax.effects.walls import cut_fraction, ghost_tables, wall_geometry
+
+    position = np.asarray(position, float)
+    density = np.asarray(density, float)
+    n, dim = position.shape
+    mass = np.broadcast_to(np.asarray(scene.mass if mass is None else mass, float), (n,))
+    kernel = scene.kernels["pressure"]
+    h = scene.smoothing_length
+    radius = kernel.support(h)
+    vol = mass / density
+    pts, box = _tree_points(scene, position)
+    pairs = cKDTree(pts, boxsize=box).query_pairs(radius, output_type="ndarray")
+    colour = vol * float(kernel.w(0.0, h, dim))
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        sep = pts[i] - pts[j]
+        if box is not None:                               # minimum image along the periodic axes
+            sep = sep - box * np.round(sep / box)
+        w = np.asarray(kernel.w(jnp.asarray(np.linalg.norm(sep, axis=1)), h, dim), float)
+        colour = colour + np.bincount(i, w * vol[j], n) + np.bincount(j, w * vol[i], n)
+    if scene.walls:
+        d, _ = wall_geometry(scene, _params_at(scene, time), jnp.asarray(position, jnp.dtype(scene.dtype)))
+        share = np.asarray(cut_fraction(scene, "pressure", d), float)
+        colour = colour + share * ghost_tables(scene, "pressure").mass
+    return colour
+
+
+def flat_surface_colour(scene) -> float:
+    """Colour of the top layer of a lattice under a flat free surface (the particle dx/2
+    below it): the unbounded lattice's kernel mass minus the part of it beyond the surface,
+    from the walls' ghost tables.  It depends on the kernel and h/dx: 0.79 for Wendland C2 at
+    h = 1.3 dx, 0.69 at h = 2 dx."""
+    from sphjax.effects.walls import ghost_tables
+    lat = ghost_tables(scene, "pressure")
+    beyond = scene.volume * float(np.interp(0.5 * lat.spacing, lat.grid, lat.single["W"]))
+    return lat.mass - beyond
+
+
+def surface_threshold(scene) -> float:
+    """The free-surface colour threshold: ``output.free_surface_threshold`` if given, else
+    midway between the bulk (1) and :func:`flat_surface_colour`, so that the top layer of a
+    flat surface is flagged and the layer below it is not, for any kernel and h/dx."""
+    given = scene.config.output.free_surface_threshold
+    return float(given) if given is not None else 0.5 * (1.0 + flat_surface_colour(scene))
+
+
+def free_surface(colour: np.ndarray, threshold: float) -> np.ndarray:
+    """Free-surface flag from the colour function: True where c_i < ``threshold`` (a particle
+    whose kernel support is partly empty, i.e. on the free surface or on spray); see
+    :func:`surface_threshold`."""
+    return np.asarray(colour) < threshold
+
+
+def colour_frames(scene, frames: dict) -> np.ndarray:
+    """:func:`colour_field` for every saved frame, (T, N), from ``position`` (T, N, D),
+    ``density`` (T, N) and ``time`` (T,) of :attr:`sphjax.runner.Result.frames`."""
+    return np.stack([colour_field(scene, x, rho, time=t)
+                     for x, rho, t in zip(frames["position"], frames["density"], frames["time"])])

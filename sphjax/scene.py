@@ -17,7 +17,8 @@ from sphjax.eos import EquationOfState
 from sphjax.fluid import fill_region
 from sphjax.geometry.sdf import shape_sdf
 from sphjax.kernels import Kernel, get_kernel
-from sphjax.waves import solitary_celerity, solitary_surface, solitary_velocity
+from sphjax.waves import (goring_paddle, read_paddle_series, solitary_celerity, solitary_surface,
+                          solitary_velocity)
 
 CFL_MAX = 0.4          # largest admissible C in dt = C h / (c0 + v_max)
 VISCOUS_MAX = 0.125    # dt <= 0.125 h^2 / nu (Morris et al. 1997)
@@ -29,8 +30,11 @@ class WallBody:
     """One solid surface seen by the wall effect.
 
     ``kind == "plane"``: a face of the domain box, ``axis`` and ``side`` (-1 lower,
-    +1 upper), fixed in space.  Otherwise ``kind`` names an SDF primitive whose
-    parameters are ``params["solids"][name]``.
+    +1 upper), fixed in space.  ``kind == "piston"``: the moving plane x[axis] = X(t)
+    of the ``wavemaker.piston`` effect (fluid on the side of larger x), whose position and
+    velocity are ``params["wavemaker"]`` at the time of evaluation (``value`` is its rest
+    position).  Otherwise ``kind`` names an SDF primitive whose parameters are
+    ``params["solids"][name]``.
     """
 
     name: str
@@ -38,6 +42,20 @@ class WallBody:
     axis: int = -1
     side: int = 0
     value: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PaddleMotion:
+    """Trajectory of a piston wavemaker: paddle positions ``position`` (M,) in m (absolute
+    x) at times ``time`` (M,) in s, linear in between (see :func:`sphjax.waves.paddle_state`)."""
+
+    time: np.ndarray
+    position: np.ndarray
+
+    def at(self, t):
+        """Paddle (position m, velocity m/s) at time t (s), numpy or jax scalars."""
+        from sphjax.waves import paddle_state
+        return paddle_state(self.time, self.position, t)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,6 +74,7 @@ class Scene:
       walls: wall bodies (domain faces, then solids).
       dt: time step, s.  steps_per_frame, n_frames: rollout shape.
       lower, upper: domain corners.  periodic: per-axis.
+      wavemaker: the piston's :class:`PaddleMotion` (``wavemaker.piston`` scenes), else None.
     """
 
     config: SceneConfig
@@ -84,6 +103,7 @@ class Scene:
     mass: float = 0.0
     grids: dict = dataclasses.field(default_factory=dict, repr=False, compare=False, hash=False)
     notes: tuple = ()
+    wavemaker: PaddleMotion | None = dataclasses.field(default=None, repr=False, compare=False, hash=False)
 
     def __hash__(self):
         return id(self)
@@ -222,6 +242,8 @@ def build_scene(conf: SceneConfig) -> Scene:
         lower = np.asarray(conf.domain.lower, float)
         upper = np.asarray(conf.domain.upper, float)
     solid_sdf = _solid_sdf_np(conf, grids)
+    g_vec = np.asarray(conf.gravity, float) if (conf.gravity is not None and "gravity" in conf.effects) else None
+    paddle = _paddle_motion(conf, lower, upper, g_vec) if "wavemaker.piston" in conf.effects else None
 
     positions, velocities, pressures_hydro, volumes = [], [], [], []
     g = np.asarray(conf.gravity, float) if (conf.gravity is not None and "gravity" in conf.effects) else np.zeros(dim)
@@ -267,6 +289,10 @@ def build_scene(conf: SceneConfig) -> Scene:
         keep = None
         if solid_sdf is not None:
             keep = lambda pts: solid_sdf(pts) > 0.5 * dx
+        if paddle is not None:            # no water behind the paddle's start position
+            x_start = float(paddle.position[0])
+            solid_keep = keep
+            keep = lambda pts, k=solid_keep: (pts[:, 0] > x_start + 0.25 * dx) & (True if k is None else k(pts))
         lattice = {"square": "square", "cubic": "square"}.get(block.lattice, block.lattice)
         pts, vol = fill_region(lattice, lo, hi, dx, inside, keep)
         if pts.shape[0] == 0:
@@ -354,7 +380,10 @@ def build_scene(conf: SceneConfig) -> Scene:
     if "walls" in conf.effects:
         for ax in range(dim):
             if not periodic[ax]:
-                walls.append(WallBody(f"domain.lower.{ax}", "plane", ax, -1, float(lower[ax])))
+                if ax == 0 and paddle is not None:      # the piston replaces the lower x face
+                    walls.append(WallBody("wavemaker", "piston", 0, -1, float(paddle.position[0])))
+                else:
+                    walls.append(WallBody(f"domain.lower.{ax}", "plane", ax, -1, float(lower[ax])))
                 walls.append(WallBody(f"domain.upper.{ax}", "plane", ax, +1, float(upper[ax])))
         for s in conf.solids:
             walls.append(WallBody(s.name, s.shape.sdf_params()[0]))
@@ -371,4 +400,40 @@ def build_scene(conf: SceneConfig) -> Scene:
                  dt=float(dt), dt_limit=float(dt_limit), steps_per_frame=steps, n_frames=n_frames,
                  lower=tuple(lower.tolist()), upper=tuple(upper.tolist()), periodic=tuple(periodic),
                  initial_position=pos, initial_velocity=vel, initial_density=rho,
-                 mass=float(conf.material.rest_density * vol), grids=grids, notes=tuple(notes))
+                 mass=float(conf.material.rest_density * vol), grids=grids, notes=tuple(notes), wavemaker=paddle)
+
+
+def _paddle_motion(conf: SceneConfig, lower, upper, gravity) -> PaddleMotion:
+    """The piston's trajectory from the ``wavemaker`` section (absolute x, m).
+
+    Raises:
+      ConfigError: an unreadable series, no depth for a Goring paddle, or a paddle that
+        leaves the domain (behind its lower x bound or within 10 % of its length from the
+        upper one).
+    """
+    w = conf.wavemaker
+    rest = float(lower[0]) if w.position is None else float(w.position)
+    if w.type == "series":
+        try:
+            t, x = read_paddle_series(w.file)
+        except OSError as e:
+            raise ConfigError(f"wavemaker.file: cannot read {w.file!r}: {e.strerror or e}") from None
+        except ValueError as e:
+            raise ConfigError(f"wavemaker.file: {e}") from None
+    else:
+        depth = w.depth
+        if depth is None:
+            levels = [b.region.level for b in conf.fluid if b.region.type == "water"]
+            if not levels:
+                raise ConfigError("wavemaker.depth: give the still-water depth (there is no water region to take it from)")
+            depth = levels[0] - float(lower[conf.dim - 1])
+        g = 9.81 if gravity is None else float(np.linalg.norm(gravity))
+        t, x = goring_paddle(w.height, depth, conf.solver.t_end, w.x0, g)
+    x = rest + x
+    if x.min() < lower[0] - 1e-12:
+        raise ConfigError(f"wavemaker: the paddle reaches x = {x.min():g} m, behind the domain's lower bound "
+                          f"{lower[0]:g} m")
+    if x.max() > upper[0] - 0.1 * (upper[0] - lower[0]):
+        raise ConfigError(f"wavemaker: the paddle reaches x = {x.max():g} m, too close to the domain's upper "
+                          f"bound {upper[0]:g} m")
+    return PaddleMotion(time=np.asarray(t, float), position=np.asarray(x, float))

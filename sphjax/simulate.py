@@ -93,6 +93,7 @@ class Simulation:
 
     def prime_fn(self, params, state, nbrs):
         """Evaluate the rates at the initial state (so the first kick has them)."""
+        params = self.at_time(params, state.time)
         acc, drho, rho, _ = self.rates_fn(params, state.position, state.velocity, state.density,
                                           state.mass, nbrs)
         if self.freeze_massless:
@@ -101,6 +102,16 @@ class Simulation:
         return state.replace(acceleration=acc, density_rate=drho, density=rho)
 
     # ------------------------------------------------------------ physics
+    def at_time(self, params, time):
+        """``params`` plus the state of moving walls at ``time`` (s): each effect with a
+        ``kinematics(scene, time)`` hook (the piston wavemaker) adds its entries, e.g.
+        ``params["wavemaker"]``; scenes without one get ``params`` back unchanged."""
+        for eff in self.effects:
+            if hasattr(eff, "kinematics"):
+                with jax.named_scope(f"effect.{eff.name}"):
+                    params = {**params, **eff.kinematics(self.scene, time)}
+        return params
+
     def walls_fn(self, params, position):
         return wall_geometry(self.scene, params, position)
 
@@ -177,33 +188,45 @@ class Simulation:
                   "pressure": pressure, "mass": mass}
         with jax.named_scope("pairs"):
             contexts = self.pair_contexts(params, fields, nbrs)
-        pair_terms = [{q: [] for q in QUANTITIES} for _ in contexts]
+        # effects whose reduced pair sums another effect reads (``reads_reduced``) are
+        # reduced on their own; all other pair terms are summed per pair and reduced once
+        names = {eff.name for eff in self.effects}
+        apart = {name for eff in self.effects for name in eff.reads_reduced if name in names}
+        pair_terms = {key: [{q: [] for q in QUANTITIES} for _ in contexts] for key in [None, *sorted(apart)]}
         particle_terms = {q: [] for q in QUANTITIES}
         aux = {"walls": walls}
-        # the impulse record needs the walls' pair terms (the tangential pressure
-        # continuation) on their own too, to attribute every wall force to the walls
-        wall_pairs = [[] for _ in contexts] if (with_aux and s.has("impulse")) else None
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
-                for k, (terms, (_, ctx)) in enumerate(zip(pair_terms, contexts)):
+                terms_of = pair_terms[eff.name if eff.name in apart else None]
+                for terms, (_, ctx) in zip(terms_of, contexts):
                     for q, c in eff.pair(ctx).items():
                         terms[q].append(c)
-                        if wall_pairs is not None and eff.name == "walls" and q == "acceleration":
-                            wall_pairs[k].append(c)
                 for q, c in eff.particle(s, params, fields, walls).items():
                     if q in particle_terms:
                         particle_terms[q].append(c)
                     else:
                         aux[q] = c
-        reduced = {}
+        reduced, by_effect = {}, {}
         with jax.named_scope("reduce"):
-            for terms, (pairs, _) in zip(pair_terms, contexts):
-                for q, v in self._reduce_rates(pairs, terms, n).items():
+            for key, per_set in pair_terms.items():
+                part = {}
+                for terms, (pairs, _) in zip(per_set, contexts):
+                    for q, v in self._reduce_rates(pairs, terms, n).items():
+                        part[q] = part[q] + v if q in part else v
+                if key is not None:
+                    by_effect[key] = part
+                for q, v in part.items():
                     reduced[q] = reduced[q] + v if q in reduced else v
-        if wall_pairs is not None:
-            aux["wall_pair_acceleration"] = sum(
-                (self._reduce(pairs, terms, n, (s.dim,)) for terms, (pairs, _) in zip(wall_pairs, contexts) if terms),
-                jnp.zeros_like(position))
+        for eff in self.effects:
+            if eff.reads_reduced:
+                with jax.named_scope(f"effect.{eff.name}"):
+                    for q, c in eff.after_pairs(s, params, fields, walls, by_effect).items():
+                        if q in particle_terms:
+                            particle_terms[q].append(c)
+                        else:
+                            aux[q] = c
+        if with_aux and s.has("impulse") and "wall_pair_acceleration" not in aux:
+            aux["wall_pair_acceleration"] = jnp.zeros_like(position)
         acc = reduced.get("acceleration", jnp.zeros_like(position))
         drho = reduced.get("density_rate", jnp.zeros_like(density))
         acc = acc + sum(particle_terms["acceleration"], jnp.zeros_like(position))
@@ -231,6 +254,8 @@ class Simulation:
             x, v_half, rho_half = kick_drift(state.position, state.velocity, state.density,
                                              state.acceleration, state.density_rate, dt, evolve)
             x = self._wrap(x)
+        # everything below is evaluated at the end of the step: moving walls stand there
+        params = self.at_time(params, (state.step + 1).astype(dt.dtype) * dt)
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
                 x, v_half = eff.constrain(s, params, x, v_half, lambda p: self.walls_fn(params, p))

@@ -17,19 +17,20 @@ import numpy as np
 
 import sphjax
 from sphjax.recorders import probe_pressure
-from sphjax.validation import read_reference
+from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
+                               BUCHNER_PLATEAU_WINDOW, buchner_config, impact_time, plateau_pressure,
+                               read_reference)
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"
 DATA = ROOT / "tests" / "data" / "buchner2002_p1_pysph.csv"
-H = 0.6            # column height, m (Buchner 2002)
+H = BUCHNER_DEPTH  # column height, m (Buchner 2002)
 G = 9.81
 RHO0 = 1000.0
-IMPACT_WINDOW = (2.35, 2.65)
-PLATEAU = (0.54, 0.08)
-PLATEAU_WINDOW = (3.2, 4.2)     # tau range of the flat part of the data, after the first peak
-IMPACT_THRESHOLD = 0.25         # impact = first tau at which p* exceeds this (half the plateau;
-                                # above the +-0.16 noise of the data before the impact)
+IMPACT_WINDOW = BUCHNER_IMPACT_WINDOW
+PLATEAU = BUCHNER_PLATEAU
+PLATEAU_WINDOW = BUCHNER_PLATEAU_WINDOW
+IMPACT_THRESHOLD = BUCHNER_IMPACT_THRESHOLD
 
 
 def buchner_scene(resolution: int, t_end_tau: float, frame_tau: float = 0.01, **overrides):
@@ -38,41 +39,9 @@ def buchner_scene(resolution: int, t_end_tau: float, frame_tau: float = 0.01, **
     Frames are saved every ``frame_tau`` (in tau = t sqrt(g/H)) so that the probe can
     resolve the impact.  ``overrides`` replace top-level config sections.
     """
-    t_scale = np.sqrt(H / G)               # s per unit tau
-    dx = H / resolution
-    raw = {
-        "name": f"buchner_2002_H{resolution}",
-        "dim": 2,
-        "dtype": "float32",
-        "domain": {"lower": [0.0, 0.0], "upper": [5.366 * H, 3.0 * H]},
-        "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [2.0 * H, H]},
-                   "lattice": "square", "initial": {"type": "hydrostatic"}}],
-        "particles": {"spacing": dx, "hdx": 1.3},
-        "material": {"rest_density": RHO0},
-        "eos": {"type": "tait", "gamma": 7.0},
-        "kernels": {"default": "wendland_c2"},
-        "density": {"method": "continuity"},
-        "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
-        "gravity": [0.0, -G],
-        "artificial_viscosity": {"alpha": 0.02},
-        "density_diffusion": {"delta": 0.1},
-        "solver": {"t_end": t_end_tau * t_scale, "frame_interval": frame_tau * t_scale, "dt_factor": 0.25,
-                   "chunk_frames": 20},
-    }
+    raw = buchner_config(resolution, t_end_tau, frame_tau, gravity=G, rest_density=RHO0)
     raw.update(overrides)
     return sphjax.build_scene(sphjax.parse_config(raw, source="buchner_scene"))
-
-
-def impact_time(tau, p_star, threshold=IMPACT_THRESHOLD):
-    """First tau at which p* crosses ``threshold`` (linear interpolation), or NaN."""
-    above = np.nonzero(p_star > threshold)[0]
-    if above.size == 0:
-        return float("nan")
-    k = int(above[0])
-    if k == 0:
-        return float(tau[0])
-    f = (threshold - p_star[k - 1]) / (p_star[k] - p_star[k - 1])
-    return float(tau[k - 1] + f * (tau[k] - tau[k - 1]))
 
 
 def run_case(resolution: int, t_end_tau: float):
@@ -89,8 +58,7 @@ def run_case(resolution: int, t_end_tau: float):
                        kernel=scene.config.kernels.for_quantity("pressure"))
     p_star = p / (RHO0 * G * H)
     t_imp = impact_time(tau, p_star)
-    plateau_sel = (tau >= PLATEAU_WINDOW[0]) & (tau <= PLATEAU_WINDOW[1])
-    plateau = float(np.mean(p_star[plateau_sel])) if plateau_sel.any() else float("nan")
+    plateau = plateau_pressure(tau, p_star)
     return {"resolution": resolution, "particles": scene.n_particles, "wall_s": wall, "tau": tau,
             "p_star": p_star, "impact": t_imp, "plateau": plateau,
             "steps_per_s": result.stats["particle_steps_per_s"]}

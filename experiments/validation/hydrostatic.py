@@ -18,16 +18,11 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
+from sphjax.validation import hydrostatic_scores
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"
 DEPTH = 1.0  # H of the config, m
-
-
-def free_surface(position, spacing):
-    """Free-surface height, m: half a spacing above the mean height of the top layer."""
-    y = position[:, 1]
-    return float(np.mean(y[y > y.max() - 0.5 * spacing]) + 0.5 * spacing)
 
 
 def run_case(spacing: float | None, t_end: float | None):
@@ -44,16 +39,14 @@ def run_case(spacing: float | None, t_end: float | None):
     rho0, h = scene.eos.rest_density, scene.smoothing_length
     x = result.frames["position"][-1]
     p = result.frames["pressure"][-1] - scene.eos.background_pressure
-    surface = free_surface(x, scene.spacing)
-    depth = surface - x[:, 1]
-    checked = (depth > 2 * h) & (depth < surface - 2 * h)
-    rel = (p - rho0 * g * depth) / (rho0 * g * np.maximum(depth, 1e-12))
+    sc = hydrostatic_scores(x, p, scene.spacing, h, rho0, g)
+    surface, depth, checked, rel = sc["surface"], sc["depth"], sc["mask"], sc["rel"]
     times = result.frames["time"]
     umax = np.linalg.norm(result.frames["velocity"], axis=-1).max(axis=1)
     settled = times >= 0.75 * times[-1] - 1e-9
     xs = result.frames["position"]
     outside = int(np.sum(np.any((xs < np.asarray(scene.lower)) | (xs > np.asarray(scene.upper)), axis=-1)))
-    metrics = {"p_err_max": float(np.abs(rel[checked]).max()), "p_err_mean": float(rel[checked].mean()),
+    metrics = {"p_err_max": sc["max"], "p_err_mean": sc["mean"], "p_err_l2": sc["l2"],
                "umax_settled": float(umax[settled].max() / np.sqrt(g * DEPTH)), "outside": outside,
                "surface": surface, "checked": int(checked.sum())}
     return scene, result, wall, {"x": x, "p": p, "rel": rel, "depth": depth, "checked": checked, "surface": surface,

@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.recorders import shoreline, wave_crest
+from sphjax.recorders import shoreline
+from sphjax.validation import solitary_wave_scores
 from sphjax.waves import solitary_celerity
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,12 +48,11 @@ def solitary_case(d_over_dx: int, dt_factor: float | None = None):
     result = sphjax.run(scene, progress=True)
     wall = time.perf_counter() - t0
     t = result.frames["time"]
-    xc, hc = wave_crest(result.frames["position"], dx, np.arange(0, LENGTH, 0.25 * dx), DEPTH,
-                        bounds=(0.0, LENGTH))
-    c_exact = solitary_celerity(HEIGHT, DEPTH, float(np.linalg.norm(scene.gravity)))
-    c = np.polyfit(t, xc, 1)[0]
-    return {"d_over_dx": d_over_dx, "particles": scene.n_particles, "c": c, "c_err": c / c_exact - 1,
-            "amp": hc[-1] / hc[0] - 1, "travel_d": (xc[-1] - xc[0]) / DEPTH, "wall": wall,
+    sc = solitary_wave_scores(t, result.frames["position"], dx, DEPTH, HEIGHT, LENGTH,
+                              float(np.linalg.norm(scene.gravity)))
+    xc, hc = sc["x_crest"], sc["eta_crest"]
+    return {"d_over_dx": d_over_dx, "particles": scene.n_particles, "c": sc["c"], "c_err": sc["celerity_error"],
+            "amp": sc["amplitude_change"], "travel_d": sc["travel"], "wall": wall,
             "error": result.error, "t": t, "xc": xc, "hc": hc}
 
 

@@ -20,18 +20,13 @@ import numpy as np
 
 import sphjax
 from sphjax import simulate
-from sphjax.validation import read_reference
+from sphjax.validation import decay_rate, read_reference, taylor_green_rate
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"
 REFERENCE = ROOT / "tests" / "data" / "tgv2d_Re100_decay.csv"
 RE = 100.0
-RATE = -8 * np.pi**2 / RE
-
-
-def decay_rate(t, values):
-    """Least-squares slope of ln(values) against t, 1/s."""
-    return float(np.polyfit(np.asarray(t, float), np.log(np.asarray(values, float)), 1)[0])
+RATE = taylor_green_rate(RE)
 
 
 def run_case(overrides, label):

@@ -8,6 +8,7 @@ from sphjax.effects.pressure import Pressure
 from sphjax.effects.shifting import ParticleShifting
 from sphjax.effects.viscosity import ArtificialViscosity, LaminarViscosity
 from sphjax.effects.walls import Walls
+from sphjax.effects.wavemaker import PistonWavemaker
 
 REGISTRY = {
     "gravity": Gravity(),
@@ -20,6 +21,7 @@ REGISTRY = {
     "damping": DampingZone(),
     "shifting": ParticleShifting(),
     "impulse": ImpulseRecord(),
+    "wavemaker.piston": PistonWavemaker(),
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from functools import cached_property
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -115,13 +116,22 @@ class Effect:
     * ``pair(ctx)`` -> {quantity: (to_i, to_j)} per-pair contributions
     * ``particle(scene, params, fields, walls)`` -> {quantity: (N, ...) array}
     * ``constrain(scene, params, position, velocity, walls_fn)`` -> (position, velocity)
+    * ``after_pairs(scene, params, fields, walls, reduced)`` -> {quantity: (N, ...) array},
+      called once the pair sums are reduced; ``reduced[name]`` holds the reduced pair
+      terms of each effect named in ``reads_reduced`` ({quantity: (N, ...)}).  A term that
+      is a per-particle linear map of another effect's pair sum belongs here, not in
+      ``pair``: applied per pair it costs a gather and a small matrix product per pair.
 
     Quantities are ``acceleration`` (N, D) in m/s^2 and ``density_rate`` (N,) in kg/m^3/s.
     """
 
     name: str = "effect"
+    reads_reduced: ClassVar[tuple] = ()
 
     def pair(self, ctx: PairContext) -> dict:
+        return {}
+
+    def after_pairs(self, scene, params, fields, walls, reduced) -> dict:
         return {}
 
     def particle(self, scene, params, fields, walls) -> dict:

@@ -44,6 +44,7 @@ import dataclasses
 import functools
 import itertools
 import math
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -163,6 +164,12 @@ def wall_geometry(scene, params, position):
             nrm = jnp.zeros((dim,), position.dtype).at[body.axis].set(-float(body.side))
             ds.append(d)
             ns.append(jnp.broadcast_to(nrm, position.shape))
+        elif body.kind == "piston":
+            # the moving paddle x[axis] = X(t), fluid on the side of larger x
+            d = position[:, body.axis] - _piston(params)["position"].astype(position.dtype)
+            nrm = jnp.zeros((dim,), position.dtype).at[body.axis].set(1.0)
+            ds.append(d)
+            ns.append(jnp.broadcast_to(nrm, position.shape))
         else:
             p = params["solids"][body.name]
             f = lambda x, kind=body.kind, p=p: shape_sdf(kind, x, p)
@@ -175,9 +182,29 @@ def wall_geometry(scene, params, position):
     return jnp.stack(ds, axis=1), jnp.stack(ns, axis=1)
 
 
+def _piston(params):
+    if "wavemaker" not in params:
+        raise ValueError("a piston wall needs the paddle's state at the current time in params['wavemaker'] "
+                         "(use Simulation.at_time(params, time))")
+    return params["wavemaker"]
+
+
+def wall_velocity(scene, params, dtype):
+    """Velocity of every wall body (B, D) in m/s, or None when all walls are at rest (the
+    moving one is the ``piston`` of the wavemaker, along its axis)."""
+    moving = [k for k, b in enumerate(scene.walls) if b.kind == "piston"]
+    if not moving:
+        return None
+    u = jnp.zeros((len(scene.walls), scene.dim), dtype)
+    for k in moving:
+        u = u.at[k, scene.walls[k].axis].set(_piston(params)["velocity"].astype(dtype))
+    return u
+
+
 def corner_pairs(scene) -> tuple:
-    """Index pairs (b1, b2) of domain-box planes on different axes (perpendicular walls)."""
-    planes = [(k, b.axis) for k, b in enumerate(scene.walls) if b.kind == "plane"]
+    """Index pairs (b1, b2) of domain-box planes (the piston counts as the lower x face) on
+    different axes (perpendicular walls)."""
+    planes = [(k, b.axis) for k, b in enumerate(scene.walls) if b.kind in ("plane", "piston")]
     return tuple((a, b) for (a, ax_a), (b, ax_b) in itertools.combinations(planes, 2) if ax_a != ax_b)
 
 
@@ -196,26 +223,43 @@ class _Sums:
         i0 = jnp.minimum(jnp.floor(u).astype(jnp.int32), n_grid - 2)
         f = (u - i0)[..., None]
         stack = jnp.asarray(np.stack([tables.single[k] for k in ROW_KEYS], axis=-1), dt)     # (G, K)
-        self._rows = (1.0 - f) * stack[i0] + f * stack[i0 + 1]                              # (N, B, K)
-        self._corners = {}
+        rows = (1.0 - f) * stack[i0] + f * stack[i0 + 1]                                    # (N, B, K)
+        self._corners = None
+        if corners:
+            # every corner at once, from one table of 2x2 patches: one row gather per
+            # particle and corner (four separate gathers per corner, each fused into every
+            # consumer of every key, cost XLA:CPU several times the rest of the walls)
+            cg = tables.corner_grid
+            n = cg.size
+            b1 = np.array([c[0] for c in corners])
+            b2 = np.array([c[1] for c in corners])
+            u = jnp.clip(distance[:, b1] / float(cg[1]), 0.0, n - 1.0)                     # (N, C)
+            w = jnp.clip(distance[:, b2] / float(cg[1]), 0.0, n - 1.0)
+            i0 = jnp.minimum(jnp.floor(u).astype(jnp.int32), n - 2)
+            j0 = jnp.minimum(jnp.floor(w).astype(jnp.int32), n - 2)
+            fu, fw = (u - i0)[..., None], (w - j0)[..., None]
+            patch = jnp.asarray(_corner_patches(tables), dt)                                # (P, 4, K)
+            q = patch.at[i0 * (n - 1) + j0].get(mode="promise_in_bounds")                   # (N, C, 4, K)
+            self._corners = ((1 - fu) * (1 - fw) * q[..., 0, :] + fu * (1 - fw) * q[..., 1, :]
+                             + (1 - fu) * fw * q[..., 2, :] + fu * fw * q[..., 3, :])       # (N, C, K)
+            rows, self._corners = jax.lax.optimization_barrier((rows, self._corners))
+        else:
+            rows = jax.lax.optimization_barrier(rows)
+        self._rows = rows
 
     def row(self, key):
         return self._rows[..., ROW_KEYS.index(key)]
 
     def corner(self, key, c):
-        if c not in self._corners:
-            b1, b2 = self.corners[c]
-            cg = self.tables.corner_grid
-            n = cg.size
-            stack = jnp.asarray(np.stack([self.tables.corner[k] for k in CORNER_KEYS], axis=-1), self.d.dtype)
-            u = jnp.clip(self.d[:, b1] / float(cg[1]), 0.0, n - 1.0)
-            w = jnp.clip(self.d[:, b2] / float(cg[1]), 0.0, n - 1.0)
-            i0 = jnp.minimum(jnp.floor(u).astype(jnp.int32), n - 2)
-            j0 = jnp.minimum(jnp.floor(w).astype(jnp.int32), n - 2)
-            fu, fw = (u - i0)[:, None], (w - j0)[:, None]
-            self._corners[c] = ((1 - fu) * (1 - fw) * stack[i0, j0] + fu * (1 - fw) * stack[i0 + 1, j0]
-                                + (1 - fu) * fw * stack[i0, j0 + 1] + fu * fw * stack[i0 + 1, j0 + 1])
-        return self._corners[c][:, CORNER_KEYS.index(key)]
+        return self._corners[:, c, CORNER_KEYS.index(key)]
+
+
+def _corner_patches(tables):
+    """The corner table as 2x2 patches, (C-1)^2 x 4 x K: patch i*(C-1)+j holds the entries
+    (i, j), (i+1, j), (i, j+1), (i+1, j+1) of every key (the bilinear stencil)."""
+    t = np.stack([tables.corner[k] for k in CORNER_KEYS], axis=-1)                          # (C, C, K)
+    p = np.stack([t[:-1, :-1], t[1:, :-1], t[:-1, 1:], t[1:, 1:]], axis=2)
+    return p.reshape(-1, 4, t.shape[-1])
 
 
 def cut_fraction(scene, quantity, distance):
@@ -243,8 +287,47 @@ def _pair_ends(ctx, a):
     return a_i, a[ctx.j]
 
 
-def _outer(a, b):
-    return a[..., :, None] * b[..., None, :]
+def _components(n):
+    """Per-body unit normals (N, B, D) as nested lists [b][k] of (N,) arrays.
+
+    The wall terms are written component by component on (N,) arrays: XLA:CPU turns
+    einsums and matmuls over (N, B, D, D) batches of tiny matrices into batched dots that
+    cost more than all the fluid pair terms together (measured: the walls' per-particle
+    terms took 71 % of the 20k-particle dam-break rates this way), while elementwise code
+    on (N,) arrays fuses into a few loops."""
+    return [[n[:, b, k] for k in range(n.shape[2])] for b in range(n.shape[1])]
+
+
+def _gain_lists(scene, params, fields):
+    """:func:`_tangential_gain` as nested lists K[i][k] of (N,) arrays."""
+    d, n = wall_geometry(scene, params, fields["position"])
+    lat = ghost_tables(scene, "pressure")
+    corners = corner_pairs(scene)
+    sums = _Sums(lat, d, corners)
+    dim = scene.dim
+    nb = _components(n)
+    fss, ftt = sums.row("Fss"), sums.row("Ftt")           # (N, B)
+    eye = lambda i, j: 1.0 if i == j else 0.0
+    tang = [[sum(ftt[:, b] * (eye(i, j) - nb[b][i] * nb[b][j]) for b in range(len(nb)))
+             for j in range(dim)] for i in range(dim)]
+    ghost = [[sum(fss[:, b] * nb[b][i] * nb[b][j] for b in range(len(nb))) + tang[i][j]
+              for j in range(dim)] for i in range(dim)]
+    for c, (b1, b2) in enumerate(corners):
+        n1, n2 = nb[b1], nb[b2]
+        f11, f12, f22, fe = (sums.corner(k, c) for k in ("Fs1s1", "Fs1s2", "Fs2s2", "Ftt"))
+        for i in range(dim):
+            for j in range(dim):
+                qtt = fe * (eye(i, j) - n1[i] * n1[j] - n2[i] * n2[j])
+                ghost[i][j] = ghost[i][j] - (f11 * n1[i] * n1[j] + f12 * (n1[i] * n2[j] + n2[i] * n1[j])
+                                             + f22 * n2[i] * n2[j] + qtt)
+                tang[i][j] = tang[i][j] - qtt
+    vol = fields["mass"] / fields["density"]
+    fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
+    # materialise the matrices once: fused onward, XLA:CPU recomputes the whole chain
+    # (table lookups included) in every consumer of every entry
+    tang, fluid, vol = jax.lax.optimization_barrier((tang, fluid, vol))
+    inv = _inverse_small(fluid)
+    return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
 
 
 def _tangential_gain(scene, params, fields):
@@ -260,48 +343,33 @@ def _tangential_gain(scene, params, fields):
     form lets a particle where the wall meets the free surface see ghosts truncated like
     its fluid neighbours.  K vanishes away from walls.
     """
-    d, n = wall_geometry(scene, params, fields["position"])
-    lat = ghost_tables(scene, "pressure")
-    corners = corner_pairs(scene)
-    sums = _Sums(lat, d, corners)
-    dim = scene.dim
-    eye = jnp.eye(dim, dtype=d.dtype)
-    fss, ftt = sums.row("Fss"), sums.row("Ftt")           # (N, B)
-    nn = _outer(n, n)                                       # (N, B, D, D)
-    tang = jnp.einsum("nb,nbij->nij", ftt, eye - nn)
-    ghost = jnp.einsum("nb,nbij->nij", fss, nn) + tang
-    for c, (b1, b2) in enumerate(corners):
-        n1, n2 = n[:, b1], n[:, b2]
-        edge = eye - _outer(n1, n1) - _outer(n2, n2)
-        qtt = sums.corner("Ftt", c)[:, None, None] * edge
-        ghost = ghost - (sums.corner("Fs1s1", c)[:, None, None] * _outer(n1, n1)
-                         + sums.corner("Fs1s2", c)[:, None, None] * (_outer(n1, n2) + _outer(n2, n1))
-                         + sums.corner("Fs2s2", c)[:, None, None] * _outer(n2, n2) + qtt)
-        tang = tang - qtt
-    vol = fields["mass"] / fields["density"]
-    fluid = lat.moment * eye + vol[:, None, None] * ghost   # M_F, positive definite
-    return -vol[:, None, None] * tang @ _inverse_small(fluid)
+    k = _gain_lists(scene, params, fields)
+    return jnp.stack([jnp.stack(row, -1) for row in k], -2)
 
 
 def _inverse_small(m):
-    """Inverse of a batch (N, D, D) of 2x2 or 3x3 matrices by the adjugate.
+    """Inverse of a 2x2 or 3x3 matrix given as nested lists m[i][j] of (N,) arrays, by
+    the adjugate; returns the same layout.
 
     Not ``jnp.linalg.inv``: on XLA:CPU its batched LAPACK LU splits the batch over the
     intra-op thread pool from inside the running computation, which deadlocked a 3D run of
     8.5k particles on 2 cores (all threads waiting in jax::ParallelBatchMap); the closed
     form is also cheaper for D <= 3 and fuses with its neighbours."""
-    if m.shape[-1] == 2:
-        a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
-        det = a * d - b * c
-        adj = jnp.stack([jnp.stack([d, -b], -1), jnp.stack([-c, a], -1)], -2)
-        return adj / det[:, None, None]
-    if m.shape[-1] == 3:
-        c0 = jnp.cross(m[:, 1], m[:, 2])
-        c1 = jnp.cross(m[:, 2], m[:, 0])
-        c2 = jnp.cross(m[:, 0], m[:, 1])
-        det = jnp.sum(m[:, 0] * c0, axis=-1)
-        return jnp.stack([c0, c1, c2], axis=-1) / det[:, None, None]
-    return jnp.linalg.inv(m)
+    dim = len(m)
+    if dim == 2:
+        det = m[0][0] * m[1][1] - m[0][1] * m[1][0]
+        return [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]]
+    if dim == 3:
+        cof = [[m[(i + 1) % 3][(j + 1) % 3] * m[(i + 2) % 3][(j + 2) % 3]
+                - m[(i + 1) % 3][(j + 2) % 3] * m[(i + 2) % 3][(j + 1) % 3] for j in range(3)] for i in range(3)]
+        det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2]
+        return [[cof[j][i] / det for j in range(3)] for i in range(3)]
+    raise ValueError(f"walls: no closed-form inverse for dimension {dim}")
+
+
+def _stack_bodies(acc_b):
+    """Lists acc[b][k] of (N,) arrays -> (N, B, D)."""
+    return jnp.stack([jnp.stack(acc, -1) for acc in acc_b], 1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -317,47 +385,54 @@ class Walls(Effect):
       artificial   a += (2 alpha c0 h m/rho) min(v.n, 0) Fss_eta n
       laminar      a += (4 nu m/rho) F_eta (v.n) n  (free slip) or (4 nu m/rho) F_eta v
       Molteni      drho/dt += 2 delta h c0 m rho0 (g.n) Fs_eta / (rho c0^2)
-    where K is :func:`_tangential_gain` (its pair part acts on the fluid pressure sum A).
+    For a moving wall (the wavemaker's piston, velocity U) the ghosts mirror the velocity
+    relative to the wall: v.n becomes (v - U).n (and v becomes v - U in the no-slip term).
+    where K is :func:`_tangential_gain` (applied in ``after_pairs`` to the fluid pressure sum A).
     Fourtakas diffusion sees no wall term: the ghosts are hydrostatic.  Units: SI, with
     a in m/s^2 and drho/dt in kg/m^3/s.
     """
 
     name: str = "walls"
 
-    def pair(self, ctx):
-        s = ctx.scene
-        if not s.walls:
+    reads_reduced: ClassVar[tuple] = ("pressure",)
+
+    def after_pairs(self, scene, params, fields, walls, reduced):
+        """K_i A_i: the tangential gain (:func:`_tangential_gain`, per particle) applied to
+        the fluid's symmetric pressure sum A_i (the pressure effect's reduced pair terms).
+        Summed per pair this would be sum_j K_i m_j T_ij = K_i A_i, so it is applied once
+        per particle, after the reduction.  Returns (N, D) m/s^2 as ``acceleration`` and
+        again as ``wall_pair_acceleration`` (for the impulse record)."""
+        if not scene.walls or "pressure" not in reduced or "acceleration" not in reduced["pressure"]:
             return {}
-        out = {}
-        if s.has("pressure"):
-            gain = _tangential_gain(s, ctx.params, ctx.fields)    # (N, D, D)
-            rho_i, rho_j = ctx.rho
-            p_i, p_j = ctx.p
-            m_i, m_j = ctx.m
-            t = (-(p_i / rho_i**2 + p_j / rho_j**2) * ctx.grad_over_r("pressure"))[:, None] * ctx.dx
-            gain_i, gain_j = _pair_ends(ctx, gain)
-            to_i = jnp.einsum("pij,pj->pi", gain_i, m_j[:, None] * t)
-            to_j = -jnp.einsum("pij,pj->pi", gain_j, m_i[:, None] * t)
-            out["acceleration"] = (to_i, to_j)
-        return out
+        gain = _gain_lists(scene, params, fields)               # [i][k] of (N,)
+        a_p = reduced["pressure"]["acceleration"]               # (N, D)
+        dim = scene.dim
+        acc = jnp.stack([sum(gain[i][k] * a_p[:, k] for k in range(dim)) for i in range(dim)], -1)
+        return {"acceleration": acc, "wall_pair_acceleration": acc}
 
     def particle(self, scene, params, fields, walls):
         d, n = walls                                   # (N, B), (N, B, D)
         if d.shape[1] == 0:
             return {}
-        acc_b, drho = self.body_terms(scene, params, fields, walls)
-        out = {"acceleration": jnp.sum(acc_b, axis=1)}
+        acc_b, drho = self._body_lists(scene, params, fields, walls)
+        out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
         if scene.density_method == "continuity":
             out["density_rate"] = drho
         if scene.has("impulse"):
-            out["wall_acceleration"] = acc_b           # per body, for the impulse record
+            out["wall_acceleration"] = _stack_bodies(acc_b)   # per body, for the impulse record
         return out
 
     def body_terms(self, scene, params, fields, walls):
         """Acceleration of each particle due to each wall body (N, B, D), m/s^2, and the
         total wall density rate (N,), kg/m^3/s.  Box-corner corrections go to the body
         whose normal they act along, so the bodies' sum is the particle's wall term."""
+        acc_b, drho = self._body_lists(scene, params, fields, walls)
+        return _stack_bodies(acc_b), drho
+
+    def _body_lists(self, scene, params, fields, walls):
+        """:meth:`body_terms` as lists: acc[b][k] (N,) per body and component, and drho (N,)."""
         d, n = walls
+        dim, n_body = scene.dim, d.shape[1]
         rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
         # the ghosts are the wall's own lattice: they carry the lattice mass rho0 V, not the
         # particle's (the same in ordinary scenes; a design study's partly removed fluid
@@ -365,62 +440,87 @@ class Walls(Effect):
         m = jnp.asarray(scene.mass, rho.dtype)
         corners = corner_pairs(scene)
         sums = _Sums(ghost_tables(scene, "pressure"), d, corners)
+        nb = _components(n)
         g = params["gravity"]
-        gn = jnp.einsum("nbd,d->nb", n, g)
-        vn = jnp.einsum("nbd,nd->nb", n, v)
-        c_p = (-2.0 * m * p / rho**2)[:, None]
-        c_g = (m / rho)[:, None]
-        acc = jnp.zeros_like(n)                        # (N, B, D)
+        vk = [v[:, k] for k in range(dim)]
+        gn = [sum(nb[b][k] * g[k] for k in range(dim)) for b in range(n_body)]
+        wall_v = wall_velocity(scene, params, v.dtype)
+        if wall_v is not None:          # ghosts mirror the velocity relative to a moving wall
+            rel = [[vk[k] - wall_v[b, k] for k in range(dim)] for b in range(n_body)]
+        else:
+            rel = [vk] * n_body
+        vn = [sum(nb[b][k] * rel[b][k] for k in range(dim)) for b in range(n_body)]
+        acc = [[jnp.zeros_like(rho) for _ in range(dim)] for _ in range(n_body)]
         drho = jnp.zeros_like(rho)
+
+        def add_along_normal(b, mag):
+            for k in range(dim):
+                acc[b][k] = acc[b][k] + mag * nb[b][k]
+
         if scene.has("pressure"):
-            const_mag = c_p * sums.row("Fs")                                   # (N, B)
-            hydro_mag = c_g * gn * sums.row("Fss")
+            c_p, c_g = -2.0 * m * p / rho**2, m / rho
+            fs, fss = sums.row("Fs"), sums.row("Fss")
+            const_mag = [c_p * fs[:, b] for b in range(n_body)]
+            hydro_mag = [c_g * gn[b] * fss[:, b] for b in range(n_body)]
             for c, (b1, b2) in enumerate(corners):
-                g1, g2 = gn[:, b1], gn[:, b2]
+                g1, g2 = gn[b1], gn[b2]
                 q = lambda key: sums.corner(key, c)
-                const_mag = const_mag.at[:, b1].add(-c_p[:, 0] * q("Fs1")).at[:, b2].add(-c_p[:, 0] * q("Fs2"))
-                hydro_mag = (hydro_mag.at[:, b1].add(-c_g[:, 0] * (g1 * q("Fs1s1") + g2 * q("Fs1s2")))
-                             .at[:, b2].add(-c_g[:, 0] * (g1 * q("Fs1s2") + g2 * q("Fs2s2"))))
-            const = const_mag[..., None] * n                                   # (N, B, D)
-            # the tangential gain (see ``pair``) acts on the fluid's symmetric pressure
+                const_mag[b1] = const_mag[b1] - c_p * q("Fs1")
+                const_mag[b2] = const_mag[b2] - c_p * q("Fs2")
+                hydro_mag[b1] = hydro_mag[b1] - c_g * (g1 * q("Fs1s1") + g2 * q("Fs1s2"))
+                hydro_mag[b2] = hydro_mag[b2] - c_g * (g1 * q("Fs1s2") + g2 * q("Fs2s2"))
+            # the tangential gain (see ``after_pairs``) acts on the fluid's symmetric pressure
             # acceleration plus these constant terms, which cancel its wall-normal part
-            gain = _tangential_gain(scene, params, fields)
-            acc = acc + const + hydro_mag[..., None] * n + jnp.einsum("nij,nbj->nbi", gain, const)
+            gain = _gain_lists(scene, params, fields)
+            for b in range(n_body):
+                const = [const_mag[b] * nb[b][k] for k in range(dim)]
+                for i in range(dim):
+                    acc[b][i] = (acc[b][i] + const[i] + hydro_mag[b] * nb[b][i]
+                                 + sum(gain[i][k] * const[k] for k in range(dim)))
         if scene.density_method == "continuity":
-            drho = drho + 2.0 * m * jnp.sum(vn * sums.row("Fs"), axis=1)
+            fs = sums.row("Fs")
+            drho = drho + 2.0 * m * sum(vn[b] * fs[:, b] for b in range(n_body))
         if scene.has("viscosity.artificial"):
             h, c0 = scene.smoothing_length, scene.sound_speed
             alpha = scene.config.artificial_viscosity.alpha
-            mag = (2.0 * alpha * c0 * h * m / rho)[:, None] * jnp.minimum(vn, 0.0) * sums.row("Fss_eta")
-            acc = acc + mag[..., None] * n
+            coef, fe = 2.0 * alpha * c0 * h * m / rho, sums.row("Fss_eta")
+            for b in range(n_body):
+                add_along_normal(b, coef * jnp.minimum(vn[b], 0.0) * fe[:, b])
         if scene.has("viscosity.laminar"):
             vs = _Sums(ghost_tables(scene, "viscosity"), d, corners)
             nu4 = 4.0 * scene.config.material.viscosity * m / rho
-            coef = nu4[:, None] * vs.row("F_eta")                              # (N, B)
+            fe = vs.row("F_eta")
+            coef = [nu4 * fe[:, b] for b in range(n_body)]                    # (N,) per body
             if scene.config.walls.no_slip:
                 for c, (b1, b2) in enumerate(corners):    # the corner quadrant, half to each wall
                     half = 0.5 * nu4 * vs.corner("F_eta", c)
-                    coef = coef.at[:, b1].add(-half).at[:, b2].add(-half)
-                acc = acc + coef[..., None] * v[:, None, :]
+                    coef[b1], coef[b2] = coef[b1] - half, coef[b2] - half
+                for b in range(n_body):
+                    for k in range(dim):
+                        acc[b][k] = acc[b][k] + coef[b] * rel[b][k]
             else:
-                acc = acc + (coef * vn)[..., None] * n
+                for b in range(n_body):
+                    add_along_normal(b, coef[b] * vn[b])
         if scene.has("density_diffusion.molteni"):
             eos = scene.eos
             k = (2.0 * scene.config.density_diffusion.delta * scene.smoothing_length * eos.sound_speed
                  * eos.rest_density / eos.sound_speed**2) * m / rho
-            rate = jnp.sum(gn * sums.row("Fs_eta"), axis=1)
+            fe = sums.row("Fs_eta")
+            rate = sum(gn[b] * fe[:, b] for b in range(n_body))
             for c, (b1, b2) in enumerate(corners):
-                rate = rate - gn[:, b1] * sums.corner("Fs1_eta", c) - gn[:, b2] * sums.corner("Fs2_eta", c)
+                rate = rate - gn[b1] * sums.corner("Fs1_eta", c) - gn[b2] * sums.corner("Fs2_eta", c)
             drho = drho + k * rate
         return acc, drho
 
     def constrain(self, scene, params, position, velocity, walls_fn):
         margin = PROJECTION_MARGIN * scene.spacing
         d, n = walls_fn(position)
+        wall_v = wall_velocity(scene, params, velocity.dtype)
         for b in range(d.shape[1]):
             db, nb = d[:, b], n[:, b]
             push = jnp.maximum(margin - db, 0.0)
             position = position + push[:, None] * nb
-            vn = jnp.sum(velocity * nb, axis=-1)
+            rel = velocity if wall_v is None else velocity - wall_v[b]
+            vn = jnp.sum(rel * nb, axis=-1)
             velocity = velocity - jnp.where((push > 0) & (vn < 0), vn, 0.0)[:, None] * nb
         return position, velocity

@@ -1,0 +1,87 @@
+"""The notebooks run: each one's code cells are executed in order in one namespace (as a
+kernel would), in a temporary folder, with the Agg backend and its ``parameters`` cell
+replaced by a tiny resolution; then the result is checked for physics, not just for running."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ROOT / "notebooks"
+
+
+def code_cells(path: Path) -> list[tuple[list, str]]:
+    """(tags, source) of every code cell of an nbformat-4 notebook."""
+    nb = json.loads(path.read_text())
+    assert nb["nbformat"] == 4
+    out = []
+    for cell in nb["cells"]:
+        assert cell["cell_type"] in ("markdown", "code", "raw")
+        if cell["cell_type"] == "code":
+            src = cell["source"] if isinstance(cell["source"], str) else "".join(cell["source"])
+            out.append((cell.get("metadata", {}).get("tags", []), src))
+    return out
+
+
+def run_notebook(path: Path, parameters: str) -> dict:
+    """Execute the notebook's code cells; the ``parameters`` cell is replaced by ``parameters``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cells = code_cells(path)
+    assert sum("parameters" in tags for tags, _ in cells) == 1, "one cell must be tagged 'parameters'"
+    namespace = {"__name__": "__main__"}
+    try:
+        for k, (tags, src) in enumerate(cells):
+            code = parameters if "parameters" in tags else src
+            exec(compile(code, f"{path.name}[code cell {k}]", "exec"), namespace)
+    finally:
+        plt.close("all")
+    return namespace
+
+
+def test_every_notebook_is_valid_nbformat_4():
+    books = sorted(NOTEBOOKS.glob("*.ipynb"))
+    assert books
+    for path in books:
+        nb = json.loads(path.read_text())
+        assert nb["nbformat"] == 4 and nb["nbformat_minor"] >= 4
+        ids = [c["id"] for c in nb["cells"]]
+        assert len(set(ids)) == len(ids)
+        for tags, src in code_cells(path):
+            compile(src, path.name, "exec")            # valid Python
+
+
+@pytest.mark.slow
+def test_tsunami_on_a_coast_notebook(tmp_path, monkeypatch):
+    """The 2D beach at d/dx = 5 to t = 2.6 s (the wave has reached the shoreline at ~2.2 s)."""
+    monkeypatch.chdir(tmp_path)
+    ns = run_notebook(NOTEBOOKS / "01_tsunami_on_a_coast.ipynb", f"""
+from pathlib import Path
+SCENE_FILE = "tsunami_beach_2d.yaml"
+SPACING = 0.02
+T_END = 2.6
+OUT = Path("run")
+CONFIG = Path({str(ROOT / "configs" / "tsunami_beach_2d.yaml")!r})
+""")
+    out = tmp_path / "run"
+    assert (out / "result.nc").is_file() and (out / "impulse.nc").is_file()
+    heatmap = ns["HEATMAP"]
+    assert heatmap.is_file() and heatmap.stat().st_size > 10_000
+    assert ns["result"].error is None
+    import xarray as xr
+    with xr.open_dataset(out / "impulse.nc") as imp:
+        normal = imp["coast_normal_impulse"].values
+        assert imp.attrs["shore"] == "coast"
+    # physics: the water pushes on the shore (a wall never pulls, pressure is clamped >= 0),
+    # and the wave ran up: there is impulse on the beach above the still-water line, where
+    # water at rest never is
+    assert ns["total_shore_impulse"] > 0
+    np.testing.assert_allclose(normal.sum(), ns["total_shore_impulse"], rtol=1e-5)
+    assert normal.min() >= -1e-3 * normal.max()
+    assert ns["dry_beach_impulse"] > 0
+    print(f"total shore impulse {ns['total_shore_impulse']:.4g} N s/m, on the dry beach "
+          f"{ns['dry_beach_impulse']:.4g} N s/m")

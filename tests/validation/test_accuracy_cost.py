@@ -1,0 +1,69 @@
+"""Reduced accuracy-cost sweep (issue 5): the Taylor-Green vortex (Re = 100, t in [0, 1] s) at
+L/dx = 16 and 32 with two settings (the baseline scheme and dt factor 0.4), run through the
+same code as ``sphjax study accuracy-cost``; the error of the fitted decay rate must fall as
+the resolution rises.  Plus the host-side pieces: the sweep plan, the Pareto front and the
+observed order on synthetic numbers.
+
+Measured (2026-12-12, this machine): |b / b_exact - 1| = 0.0306 (L/dx = 16) -> 0.0238 (32)
+for the baseline, 0.0221 -> 0.0192 for dt factor 0.4.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sphjax import accuracy_cost as ac
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def reduced_sweep():
+    specs = [ac.RunSpec("taylor_green", s, r, ladder=True) for s in ("baseline", "dt_factor=0.4") for r in (16, 32)]
+    rows = ac.sweep(specs, repeats=1, time_budget_s=0.0, log=lambda *a, **k: None)
+    return {(r["setting"], r["resolution"]): r for r in rows}
+
+
+@pytest.mark.parametrize("setting, coarse, fine", [("baseline", 0.0306, 0.0238), ("dt_factor=0.4", 0.0221, 0.0192)])
+def test_error_falls_with_resolution(reduced_sweep, setting, coarse, fine):
+    lo, hi = reduced_sweep[(setting, 16)], reduced_sweep[(setting, 32)]
+    assert lo["message"] == "" and hi["message"] == ""
+    assert lo["error"] == pytest.approx(coarse, rel=0.25)
+    assert hi["error"] == pytest.approx(fine, rel=0.25)
+    assert hi["error"] < 0.95 * lo["error"], f"{setting}: error {lo['error']:.4f} (16) -> {hi['error']:.4f} (32)"
+    # what the sweep records besides the error
+    assert hi["particles"] == 32 * 32 and hi["steps"] > lo["steps"]
+    assert hi["wall_s"] > 0 and hi["compile_s"] > 0 and hi["peak_bytes"] > hi["output_bytes"] > 0
+
+
+def test_dataset_and_observed_order(reduced_sweep):
+    ds = ac.to_dataset([r for (s, _), r in sorted(reduced_sweep.items()) if s == "baseline"])
+    order, res, err = ac.convergence_orders(ds)["taylor_green"]
+    assert res == [16, 32]
+    assert order == pytest.approx(np.log2(err[0] / err[1]))
+    assert 0.1 < order < 1.5
+    assert "metric_taylor_green" in ds.attrs and ds["wall_s"].attrs["units"] == "s"
+
+
+def test_observed_order_of_a_known_power_law():
+    rows = [{"case": "hydrostatic", "setting": "baseline", "resolution": r, "ladder": True, "error": 3.0 / r**2,
+             "dtype": "float32", "message": ""} for r in (10, 20, 40)]
+    order, _, _ = ac.convergence_orders(ac.to_dataset(rows))["hydrostatic"]
+    assert order == pytest.approx(2.0, abs=1e-9)
+
+
+def test_pareto_front():
+    wall = [1.0, 2.0, 3.0, 0.5, np.nan]
+    err = [0.1, 0.05, 0.2, 0.3, 0.01]
+    assert ac.pareto_mask(wall, err).tolist() == [True, True, False, True, False]
+
+
+def test_plan_varies_one_choice_at_a_time():
+    specs = ac.plan(["hydrostatic", "taylor_green"], ["baseline", "summation", "float64"])
+    base = {c.name: c.baseline_resolution for c in ac.CASES.values()}
+    for s in specs:
+        assert s.setting == "baseline" or s.resolution == base[s.case]
+    ladders = sorted(s.resolution for s in specs if s.case == "hydrostatic" and s.ladder)
+    assert ladders == list(ac.CASES["hydrostatic"].ladder)
+    assert [s.setting for s in specs][-2:] == ["float64", "float64"]      # x64 runs last
+    assert ac.scene_for(ac.RunSpec("taylor_green", "laminar", 16)) is None  # its viscosity is the physics
