@@ -387,7 +387,8 @@ class NeighbourSystem:
         the most of one particle, + 1 (in the 2D dam break the most candidates grow by
         ~20 % from the lattice start to the disordered flow); row slots K = the 90th
         percentile of the partner count (the spill list takes the rest); spill S =
-        ``capacity_factor`` x the larger of the spill now and 0.12 N sqrt(K), + 16.  The
+        ``capacity_factor`` x the larger of the spill now and 0.12 N sqrt(K) (0.2 N sqrt(K)
+        in 3D), + 16.  The
         spill is about 0.05 N sigma for a partner count of spread sigma; it grows from 0
         at a lattice start to ~0.02-0.15 N in the 2D dam break (K = 12) and ~0.5 N in
         3D (K = 80).  A run that outgrows the capacities overflows loudly and is
@@ -404,7 +405,10 @@ class NeighbourSystem:
         cap_c = int(math.ceil(max_cand * (cf + 0.15))) + 1
         cap_k = max(int(math.ceil(np.percentile(count, 90))), 1)
         spill_now = int(np.maximum(count - cap_k, 0).sum())
-        cap_s = int(math.ceil(cf * max(spill_now, 0.12 * n_part * math.sqrt(cap_k)))) + 16
+        # from a lattice start the spill grows fastest in 3D (the bay coast at d/dx = 4 outgrew
+        # 0.12 N sqrt(K) x 1.5 within ~0.2 s and re-allocated, i.e. compiled twice)
+        spill_floor = (0.12 if x.shape[1] < 3 else 0.2) * n_part * math.sqrt(cap_k)
+        cap_s = int(math.ceil(cf * max(spill_now, spill_floor))) + 16
         # split the rows at K on the host, as _build(x, cap_c, cap_k, cap_s) would
         rows, mask = np.asarray(built["rows"]), np.asarray(built["mask"])
         extra = mask[:, cap_k:]
