@@ -31,3 +31,7 @@ artificial_viscosity: {alpha: 0.02}
 density_diffusion: {delta: 0.1}
 damping: {axis: 0, start: 0.3, end: 0.0, rate: 5.0}
 solver: {t_end: 3.2, frame_interval: 0.05, dt_factor: 0.3}
+# the shallow layer's partner counts spread far beyond the lattice start's: count them on a
+# jittered lattice (K = 13, not 12) and allow more spill, so the run never re-allocates
+# (each re-allocation is a recompile; two of them made this run 17 s longer)
+neighbours: {count_jitter: 0.05, capacity_factor: 1.3}

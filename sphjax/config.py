@@ -342,6 +342,9 @@ class Shifting(_Model):
 class Neighbours(_Model):
     skin: float = Field(0.25, ge=0, le=2.0, description="Verlet skin in units of h")
     capacity_factor: float = Field(1.15, ge=1.0, le=10.0)
+    count_jitter: float = Field(0.0, ge=0.0, le=0.5, description=(
+        "jitter (lattice spacings) of a second partner count at allocation; > 0 where a "
+        "lattice start's degenerate counts under-size the rows (see NeighbourSystem.allocate)"))
     reorder: bool = True
     format: Literal["half", "full"] = "half"
 

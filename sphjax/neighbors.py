@@ -21,6 +21,7 @@ How a rebuild works (all inside jit, shapes fixed by the capacities):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 
@@ -113,6 +114,8 @@ class NeighbourSystem:
       capacity_factor: head-room of allocated buffers over the counts at allocation.
       format: ``half`` (each pair once, reduced at both ends) or ``full`` (every ordered pair).
       reorder: permute the particle state into cell order at every rebuild.
+      count_jitter: jitter, in lattice spacings, of a second partner count at allocation
+        (see :meth:`allocate`); 0 counts the positions as they are.
       cell_divisions: w, cells per (cutoff + skin): one number for all axes, (w along
         axis 0, w along the other axes), or one per axis.  Finer cells across the rows
         waste fewer candidates and make the half-format rows more even (less padding),
@@ -129,6 +132,7 @@ class NeighbourSystem:
     format: str = "half"
     reorder: bool = True
     cell_divisions: int | tuple = (1, 3)
+    count_jitter: float = 0.0
 
     # ------------------------------------------------------------ geometry
     def displacement(self, a, b, **unused):
@@ -353,8 +357,11 @@ class NeighbourSystem:
 
     def max_candidates(self, position) -> int:
         """Most candidates of one particle for ``position`` (N, D) (host side)."""
-        _, _, _, _, lengths = jax.jit(self._sorted_ranges)(jnp.asarray(position))
-        return int(jnp.max(sum(lengths)))
+        return int(_host_jit(self, "_max_candidates")(jnp.asarray(position)))
+
+    def _max_candidates(self, position):
+        _, _, _, _, lengths = self._sorted_ranges(position)
+        return jnp.max(sum(lengths))
 
     def _neighbours(self, built: dict, reference, nbrs: Neighbours | None = None, in_sorted_order=False,
                     candidate_capacity: int = 0) -> Neighbours:
@@ -393,18 +400,36 @@ class NeighbourSystem:
         at a lattice start to ~0.02-0.15 N in the 2D dam break (K = 12) and ~0.5 N in
         3D (K = 80).  A run that outgrows the capacities overflows loudly and is
         re-allocated by the host.
-        ``volume`` (per particle) is accepted for interface compatibility and not used.
+        With ``count_jitter`` > 0, ``volume`` (per particle, m^D) sets the lattice spacing
+        V^(1/D) for a second count on the positions jittered by ``count_jitter`` spacings
+        (fixed seed); C and K take the larger of the two counts.  On a lattice start the partner counts are
+        degenerate (whole shells sit just beyond cutoff + skin, so every particle has the
+        same count, and no spill), and the first disorder moves them in: in the 2D
+        tsunami beach the lattice gave K = 12 and the spill then reached 0.51 N within
+        0.2 s and 0.66 N by 0.8 s (re-allocations, each a recompile); the jittered count
+        (0.05 spacings) gives K = 13, and the spill stays below 0.47 N = 0.13 N sqrt(K)
+        to the end.  It is off by default: in the 2D dam break the lattice counts serve
+        (K = 12, no re-allocation) and K = 13 made the 20k-particle benchmark ~10 % slower.
         """
         cf = capacity_factor or self.capacity_factor
         x = jnp.asarray(position)
         n_part = x.shape[0]
         # exact counts now: candidates from the cell ranges, then every partner in its row
-        max_cand = max(self.max_candidates(x), 1)
-        built = jax.jit(self._build, static_argnums=(1, 2, 3))(x, max_cand, max_cand, 1)
-        count = np.asarray(built["count"])
+        # (one compiled build serves both counts: the same shapes and candidate slots)
+        xs = [x]
+        if volume is not None and self.count_jitter > 0:
+            spacing = float(volume) ** (1.0 / x.shape[1])
+            noise = np.random.default_rng(0).normal(size=x.shape) * self.count_jitter * spacing
+            xs.append(jnp.asarray((np.asarray(x, float) + noise).astype(x.dtype)))   # periodic axes wrap in _build
+        max_cand = max(max(self.max_candidates(xi) for xi in xs), 1)
+        build = _host_jit(self, "_build", static_argnums=(1, 2, 3))
+        built_all = [build(xi, max_cand, max_cand, 1) for xi in xs]
+        built = built_all[0]
+        counts = [np.asarray(b["count"]) for b in built_all]
+        count = counts[0]
         cap_c = int(math.ceil(max_cand * (cf + 0.15))) + 1
-        cap_k = max(int(math.ceil(np.percentile(count, 90))), 1)
-        spill_now = int(np.maximum(count - cap_k, 0).sum())
+        cap_k = max(max(int(math.ceil(np.percentile(c, 90))) for c in counts), 1)
+        spill_now = int(np.maximum(count - cap_k, 0).sum())          # the floor covers the rest
         # from a lattice start the spill grows fastest in 3D (the bay coast at d/dx = 4 outgrew
         # 0.12 N sqrt(K) x 1.5 within ~0.2 s and re-allocated, i.e. compiled twice)
         spill_floor = (0.12 if x.shape[1] < 3 else 0.2) * n_part * math.sqrt(cap_k)
@@ -457,6 +482,13 @@ class NeighbourSystem:
         if force:
             return rebuild((state, nbrs))
         return jax.lax.cond(self.moved_too_far(state.position, nbrs), rebuild, lambda a: a, (state, nbrs))
+
+
+@functools.lru_cache(maxsize=64)
+def _host_jit(system: NeighbourSystem, method: str, static_argnums=()):
+    """``jax.jit`` of a method of ``system``, cached per (system, method), so that host-side
+    allocations (at start and at every re-allocation) reuse one compiled function."""
+    return jax.jit(getattr(system, method), static_argnums=static_argnums)
 
 
 def _row_prefix(flags, block: int = 64):

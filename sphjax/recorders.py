@@ -139,6 +139,88 @@ def probe_pressure(frames: dict, point, h: float, mass=None, kernel: str = "wend
     return out
 
 
+def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None) -> np.ndarray:
+    """Normal load per unit wall area at a point on a wall, from the wall's force on the fluid.
+
+    Each particle i feels the wall terms of :class:`sphjax.effects.walls.Walls`; by Newton's
+    third law it pushes wall b with ``f_i = m_i a_ib . n_ib`` (N, per unit depth in 2D; n_ib
+    the wall's normal into the fluid, a_ib the acceleration that wall gives particle i).
+    The load is spread along the wall with a normalised (D-1)-dimensional window of the
+    scene's pressure kernel, centred on the particle's foot point ``x_i - d_ib n_ib``:
+    ``p(x0) = sum_i f_i w(|x_i - d_ib n_ib - x0|, h)``.  Unlike :func:`probe_pressure`, which
+    averages the pressures of the particles next to the wall, this is the stress the wall
+    actually takes (the quantity a pressure transducer measures, and the one the
+    momentum balance and the impulse record use); at rest both give rho0 g (H - y).  Only
+    the wall-normal terms count: the walls' tangential pressure-gradient gain acts along
+    the wall.
+
+    Args:
+      scene: the scene of the run.
+      frames: dict with ``position``, ``velocity`` (T, N, D) in m and m/s, ``density`` and
+        ``pressure`` (T, N) in kg/m^3 and Pa, and ``time`` (T,) in s, e.g.
+        :attr:`sphjax.runner.Result.frames`.
+      point: (D,) a point on the wall, m.
+      body: index into ``scene.walls``; default the wall whose surface is nearest ``point``.
+      mass: particle mass, kg, scalar or (N,) (default ``frames["mass"]``, else the scene's).
+
+    Returns:
+      (T,) gauge pressure, Pa (0 where no fluid touches the wall near ``point``).
+    """
+    import jax
+    import jax.numpy as jnp
+
+    from sphjax.effects.walls import Walls, wall_geometry
+
+    if not scene.walls:
+        raise ValueError("wall_pressure needs a scene with walls")
+    dt = jnp.dtype(scene.dtype)
+    point = np.asarray(point, float)
+    if body is None:
+        d0, _ = wall_geometry(scene, _params_at(scene, 0.0), jnp.asarray(point[None], dt))
+        body = int(np.argmin(np.abs(np.asarray(d0[0]))))
+    if mass is None:
+        mass = frames["mass"] if "mass" in frames else scene.mass
+    pos = np.asarray(frames["position"])
+    n_frames, n, dim = pos.shape
+    mass = np.asarray(mass, float)
+    mass = mass[0] if mass.ndim == 2 else mass          # frames["mass"] may be (T, N)
+    mass = jnp.asarray(np.broadcast_to(mass, (n,)), dt)
+    kernel = scene.kernels["pressure"]
+    h = scene.smoothing_length
+    radius = kernel.support(h)
+    # the kernel's profile, normalised over D-1 dimensions (the wall plane)
+    q = np.linspace(0.0, 1.0, 4001)
+    prof = np.asarray(kernel.shape(jnp.asarray(q)), float)
+    area = 2.0 * np.trapezoid(prof, q) if dim == 2 else 2.0 * np.pi * np.trapezoid(prof * q, q)
+    background = scene.eos.background_pressure
+    walls = Walls()
+
+    @jax.jit
+    @jax.vmap
+    def loads(params, x, v, rho, p):
+        fields = {"position": x, "velocity": v, "density": rho, "pressure": p - background, "mass": mass}
+        geom = wall_geometry(scene, params, x)
+        acc, _ = walls.body_terms(scene, params, fields, geom)
+        d, nrm = geom[0][:, body], geom[1][:, body]
+        force = mass * jnp.sum(acc[:, body] * nrm, axis=-1)              # (N,) into the wall
+        foot = x - d[:, None] * nrm
+        r = jnp.sqrt(jnp.sum((foot - jnp.asarray(point, dt)) ** 2, axis=-1))
+        q = jnp.minimum(r / radius, 1.0)
+        return jnp.sum(force * kernel.shape(q)) / (area * radius ** (dim - 1))
+
+    out = np.zeros(n_frames)
+    chunk = 64                                      # frames per call (the last one is padded)
+    for start in range(0, n_frames, chunk):
+        idx = np.minimum(np.arange(start, start + chunk), n_frames - 1)
+        plist = [_params_at(scene, float(frames["time"][t])) for t in idx]
+        params = jax.tree.map(lambda *a: jnp.asarray(np.stack([np.asarray(v) for v in a]), dt), *plist)
+        arrays = [jnp.asarray(np.asarray(frames[k])[idx], dt) for k in ("position", "velocity", "density", "pressure")]
+        vals = np.asarray(loads(params, *arrays), float)
+        stop = min(start + chunk, n_frames)
+        out[start:stop] = vals[: stop - start]
+    return out
+
+
 def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, level: float, floor: float = 0.0,
                       width: float | None = None, bounds: tuple | None = None, axis: int = 0,
                       volume: np.ndarray | None = None) -> np.ndarray:

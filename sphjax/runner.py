@@ -92,6 +92,18 @@ def _initial_frame(sim: Simulation, params, state, nbrs):
     return {k: np.asarray(v)[None] for k, v in rec.items()}
 
 
+def even_chunk(n_frames: int, chunk: int) -> int:
+    """Frames per compiled chunk: the largest divisor of ``n_frames`` that is at most
+    ``chunk`` and at least half of it, so that every chunk is one compiled program (a
+    shorter last chunk is a second compile, 3-8 s of a 2D run); ``chunk`` itself when
+    no such divisor exists."""
+    chunk = max(min(chunk, n_frames), 1)
+    for k in range(chunk, (chunk + 1) // 2 - 1, -1):
+        if n_frames % k == 0:
+            return k
+    return chunk
+
+
 def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_reallocations: int = 5,
         capacity_factor: float | None = None) -> Result:
     """Run a scene to its end time.
@@ -111,8 +123,8 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
     sim = build(scene)
     params, state, nbrs = sim.init(capacity_factor=capacity_factor)
     frames = [_initial_frame(sim, params, state, nbrs)]
-    chunk = scene.config.solver.chunk_frames
     n_frames = scene.n_frames
+    chunk = even_chunk(n_frames, scene.config.solver.chunk_frames)
     rollout = sim.jit(sim.rollout_fn, static_argnums=3)
     compiled = {}
     compile_time = 0.0

@@ -195,13 +195,15 @@ class Simulation:
         pair_terms = {key: [{q: [] for q in QUANTITIES} for _ in contexts] for key in [None, *sorted(apart)]}
         particle_terms = {q: [] for q in QUANTITIES}
         aux = {"walls": walls}
+        own = {}          # each effect's particle outputs, handed back to its after_pairs
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
                 terms_of = pair_terms[eff.name if eff.name in apart else None]
                 for terms, (_, ctx) in zip(terms_of, contexts):
                     for q, c in eff.pair(ctx).items():
                         terms[q].append(c)
-                for q, c in eff.particle(s, params, fields, walls).items():
+                own[eff.name] = eff.particle(s, params, fields, walls)
+                for q, c in own[eff.name].items():
                     if q in particle_terms:
                         particle_terms[q].append(c)
                     else:
@@ -220,7 +222,7 @@ class Simulation:
         for eff in self.effects:
             if eff.reads_reduced:
                 with jax.named_scope(f"effect.{eff.name}"):
-                    for q, c in eff.after_pairs(s, params, fields, walls, by_effect).items():
+                    for q, c in eff.after_pairs(s, params, fields, walls, by_effect, own[eff.name]).items():
                         if q in particle_terms:
                             particle_terms[q].append(c)
                         else:
@@ -417,5 +419,5 @@ def build(scene: Scene) -> Simulation:
     nsys = NeighbourSystem(origin=tuple((lower - margin).tolist()), box=tuple((upper - lower + 2 * margin).tolist()),
                            periodic=tuple(bool(p) for p in per), cutoff=scene.cutoff,
                            skin=conf.skin * scene.smoothing_length, capacity_factor=conf.capacity_factor,
-                           format=conf.format, reorder=conf.reorder)
+                           format=conf.format, reorder=conf.reorder, count_jitter=conf.count_jitter)
     return Simulation(scene=scene, neighbours=nsys, effects=tuple(effects_for(scene)))

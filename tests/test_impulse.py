@@ -4,6 +4,9 @@ Newton's third law makes the record checkable without a reference: the impulse t
 fluid deals to all walls equals M g T - (P(T) - P(0)), exactly for a scheme whose
 internal forces cancel; a tank at rest pushes its weight into the floor and
 rho g H^2 / 2 (per metre) into each side wall."""
+import json
+from pathlib import Path
+
 import jax
 import numpy as np
 import pytest
@@ -141,3 +144,33 @@ def test_losses_total_peak_and_protected(tank):
     assert floor[2:4].max() <= peak <= floor[2:4].max() * 1.02 + 1e-9
     with pytest.raises(KeyError, match="no wall part named 'pier'"):
         impulse.part_index(s2, "pier")
+
+
+def test_piston_wavemaker_impulse_balances_and_gives_the_wave_its_momentum():
+    """A moving wall in the record: Goring's piston (configs/piston_solitary_2d.yaml at
+    d/dx = 10) pushes a solitary wave of H/d = 0.1 into the channel.  The record closes
+    the momentum balance with the paddle moving, and the net horizontal impulse (paddle
+    minus far wall) is the wave's momentum rho c V, V = 4 d sqrt(H d / 3) its volume
+    (measured: dP_x = 7.568 against 7.586 N s/m, -0.2 %; far wall +2.6 % over rho g d^2 T/2,
+    the mean level rises by V / L as the paddle moves in; paddle minus far wall 6.26 N s/m)."""
+    effects = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
+               "wavemaker.piston", "impulse"]
+    scene = sphjax.load_scene(Path(__file__).resolve().parents[1] / "configs" / "piston_solitary_2d.yaml",
+                              ["particles.spacing=0.01", "solver.t_end=2.0", "solver.frame_interval=0.1",
+                               "effects=" + json.dumps(effects)])
+    result = sphjax.run(scene)
+    total, expected = _balance(scene, result)
+    T = result.frames["time"][-1]
+    H, d, g, rho = 0.01, 0.1, 9.81, scene.eos.rest_density
+    wave_momentum = rho * np.sqrt(g * (d + H)) * 4 * d * np.sqrt(H * d / 3)
+    dp_x = -expected[0]                                 # M g_x T = 0: expected_x = -dP_x
+    assert abs(total[1] - expected[1]) < 1e-3 * abs(expected[1])
+    assert abs(total[0] - expected[0]) < 0.01 * wave_momentum
+    assert dp_x == pytest.approx(wave_momentum, rel=0.05)
+    names = [b.name for b in scene.walls]
+    paddle = result.records["normal_impulse"][names.index("wavemaker")].sum()
+    far = result.records["normal_impulse"][names.index("domain.upper.0")].sum()
+    assert far == pytest.approx(rho * g * d**2 / 2 * T, rel=0.05)
+    # the paddle out-pushes the far wall; the rest of dP_x (1.3 of 7.6 N s/m) is the
+    # tangential part of the walls' pressure continuation, booked to the floor
+    assert 0.7 * dp_x < paddle - far < dp_x

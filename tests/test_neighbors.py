@@ -1,5 +1,7 @@
 """The LP grid: neighbour rows + spill list against brute force (2D/3D, walled/periodic,
 half/full), loud overflow, storage order, and gradients through rebuilds."""
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -101,3 +103,23 @@ def test_gradient_through_rollout_with_rebuilds_is_finite():
     (value, rebuilds), grad = jax.jit(jax.value_and_grad(loss, has_aux=True))(params["gravity"])
     assert int(rebuilds) > 0
     assert np.all(np.isfinite(np.asarray(grad))) and float(jnp.abs(grad).max()) > 0
+
+
+def test_jittered_count_sizes_rows_beyond_the_degenerate_lattice_count():
+    """On the tsunami beach's square lattice (hdx = 1.3) the shell at 3 dx sits just beyond
+    cutoff + skin (2.925 dx), so the partner counts are degenerate and there is no spill;
+    the first disorder brings the shell in.  The config's ``count_jitter`` counts a
+    jittered copy too: K grows from 12 to 13, and the rows still hold exactly the partners
+    of the real positions."""
+    from pathlib import Path
+    scene = sphjax.load_scene(Path(__file__).resolve().parents[1] / "configs" / "tsunami_beach_2d.yaml")
+    x = jnp.asarray(scene.initial_position)
+    jittered = build(scene).neighbours
+    assert jittered.count_jitter == 0.05
+    plain = dataclasses.replace(jittered, count_jitter=0.0)
+    a = plain.allocate(x, volume=scene.volume)
+    b = jittered.allocate(x, volume=scene.volume)
+    assert (a.j.shape[1], b.j.shape[1]) == (12, 13)
+    assert int(a.n_spill) == 0 and int(b.n_spill) == 0
+    assert int(b.n_pairs) == int(a.n_pairs)               # the same pairs, in roomier rows
+    assert b.candidate_capacity >= a.candidate_capacity

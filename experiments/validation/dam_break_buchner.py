@@ -2,8 +2,14 @@
 pressure probe on the far wall at y = 0.2H.  Full-resolution experiment, not a CI test.
 
 Criteria (issue 2): impact time tau = t sqrt(g/H) in [2.35, 2.65] and the plateau
-p/(rho g H) = 0.54 +- 0.08 after the impact.  Prints each criterion and whether it passes;
-writes a PNG of the probe signal against the data to experiments/validation/out/.
+p/(rho g H) = 0.54 +- 0.08 after the impact.  Two measures of the wall pressure are scored:
+the wall load (:func:`sphjax.recorders.wall_pressure`, the normal force the wall takes per
+unit area) and the particle-pressure probe (:func:`sphjax.recorders.probe_pressure`, a
+Shepard average of the pressures of the particles next to the wall point).  At rest they
+agree; in the run-up the first particle layer at the wall carries a pressure excess that
+the probe reads and the wall does not feel (see ``wall_layer_profile``).  Prints each
+criterion for both and whether it passes; writes a PNG of both signals against the data
+to experiments/validation/out/.
 
 Usage:  python experiments/validation/dam_break_buchner.py [--resolution 40 80] [--t-end 5]
 """
@@ -16,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.recorders import probe_pressure
+from sphjax.recorders import probe_pressure, wall_pressure
 from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
                                BUCHNER_PLATEAU_WINDOW, buchner_config, impact_time, plateau_pressure,
                                read_reference)
@@ -57,11 +63,30 @@ def run_case(resolution: int, t_end_tau: float):
     p = probe_pressure(f, probe, scene.smoothing_length, mass=scene.mass,
                        kernel=scene.config.kernels.for_quantity("pressure"))
     p_star = p / (RHO0 * G * H)
-    t_imp = impact_time(tau, p_star)
-    plateau = plateau_pressure(tau, p_star)
+    load = wall_pressure(scene, f, probe) / (RHO0 * G * H)
+    profile = wall_layer_profile(f, scene.spacing, scene.smoothing_length, tau)
     return {"resolution": resolution, "particles": scene.n_particles, "wall_s": wall, "tau": tau,
-            "p_star": p_star, "impact": t_imp, "plateau": plateau,
-            "steps_per_s": result.stats["particle_steps_per_s"]}
+            "p_star": p_star, "impact": impact_time(tau, p_star), "plateau": plateau_pressure(tau, p_star),
+            "load": load, "impact_load": impact_time(tau, load), "plateau_load": plateau_pressure(tau, load),
+            "profile": profile, "steps_per_s": result.stats["particle_steps_per_s"]}
+
+
+def wall_layer_profile(frames, spacing, h, tau, window=PLATEAU_WINDOW, n_bins=8):
+    """Mean particle pressure p/(rho g H) against the distance from the far wall, over the
+    particles within h of the probe height and the frames of the plateau window: (bin
+    edges in units of dx, mean p* per half-dx bin, particles per bin relative to a lattice)."""
+    edges = np.arange(0.0, 0.5 * n_bins + 1e-9, 0.5)
+    total, count = np.zeros(n_bins), np.zeros(n_bins)
+    frames_in = np.nonzero((tau >= window[0]) & (tau <= window[1]))[0]
+    for k in frames_in:
+        x, p = frames["position"][k], frames["pressure"][k]
+        sel = np.abs(x[:, 1] - 0.2 * H) < h
+        b = np.digitize((5.366 * H - x[sel, 0]) / spacing, edges) - 1
+        ok = (b >= 0) & (b < n_bins)
+        np.add.at(total, b[ok], p[sel][ok])
+        np.add.at(count, b[ok], 1)
+    lattice = len(frames_in) * (2.0 * h / spacing) * 0.5
+    return edges, total / np.maximum(count, 1) / (RHO0 * G * H), count / lattice
 
 
 def main(argv=None):
@@ -75,15 +100,22 @@ def main(argv=None):
     for res in args.resolution:
         c = run_case(res, args.t_end)
         cases.append(c)
-        ok_imp = IMPACT_WINDOW[0] <= c["impact"] <= IMPACT_WINDOW[1]
-        ok_pl = abs(c["plateau"] - PLATEAU[0]) <= PLATEAU[1]
         print(f"H/dx = {res} ({c['particles']} particles, {c['wall_s']:.0f} s wall, "
               f"{c['steps_per_s'] / 1e6:.2f} M particle-steps/s)")
-        print(f"  impact time tau = {c['impact']:.3f} (p* > {IMPACT_THRESHOLD}); "
-              f"criterion [{IMPACT_WINDOW[0]}, {IMPACT_WINDOW[1]}]: {'PASS' if ok_imp else 'FAIL'}")
-        print(f"  plateau p* = {c['plateau']:.3f} (mean over tau in {PLATEAU_WINDOW}); "
-              f"criterion {PLATEAU[0]} +- {PLATEAU[1]}: {'PASS' if ok_pl else 'FAIL'}")
-        np.savez(OUT / f"buchner_H{res}.npz", tau=c["tau"], p_star=c["p_star"])
+        for label, suffix in (("wall load", "_load"), ("particle probe", "")):
+            imp, pl = c["impact" + suffix], c["plateau" + suffix]
+            ok_imp = IMPACT_WINDOW[0] <= imp <= IMPACT_WINDOW[1]
+            ok_pl = abs(pl - PLATEAU[0]) <= PLATEAU[1]
+            print(f"  {label}: impact time tau = {imp:.3f} (p* > {IMPACT_THRESHOLD}); "
+                  f"criterion [{IMPACT_WINDOW[0]}, {IMPACT_WINDOW[1]}]: {'PASS' if ok_imp else 'FAIL'}")
+            print(f"  {label}: plateau p* = {pl:.3f} (mean over tau in {PLATEAU_WINDOW}); "
+                  f"criterion {PLATEAU[0]} +- {PLATEAU[1]}: {'PASS' if ok_pl else 'FAIL'}")
+        edges, p_bin, n_bin = c["profile"]
+        print("  particle pressure p* against the distance from the wall (plateau window, |y - 0.2H| < h):")
+        print("    d/dx   " + " ".join(f"{a:.1f}-{b:.1f}" for a, b in zip(edges[:-1], edges[1:])))
+        print("    p*     " + " ".join(f"{v:7.3f}" for v in p_bin))
+        print("    n/n_lat" + " ".join(f"{v:7.2f}" for v in n_bin))
+        np.savez(OUT / f"buchner_H{res}.npz", tau=c["tau"], p_star=c["p_star"], load=c["load"])
     order = np.argsort(ref["tau"])
     exp_imp = impact_time(ref["tau"][order], ref["p_star"][order])
     sel = (ref["tau"] >= PLATEAU_WINDOW[0]) & (ref["tau"] <= PLATEAU_WINDOW[1])
@@ -94,8 +126,10 @@ def main(argv=None):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(ref["tau"], ref["p_star"], "ko", ms=3, label="Buchner (2002)")
-    for c in cases:
-        ax.plot(c["tau"], c["p_star"], lw=1, label=f"sphjax H/dx = {c['resolution']}")
+    for k, c in enumerate(cases):
+        ax.plot(c["tau"], c["load"], lw=1, color=f"C{k}", label=f"sphjax wall load, H/dx = {c['resolution']}")
+        ax.plot(c["tau"], c["p_star"], lw=0.7, ls=":", color=f"C{k}",
+                label=f"sphjax particle probe, H/dx = {c['resolution']}")
     ax.axvspan(*IMPACT_WINDOW, color="C2", alpha=0.15, label="impact window")
     ax.axhspan(PLATEAU[0] - PLATEAU[1], PLATEAU[0] + PLATEAU[1], color="C3", alpha=0.1, label="plateau band")
     ax.set_xlabel(r"$\tau = t\sqrt{g/H}$")

@@ -116,9 +116,10 @@ class Effect:
     * ``pair(ctx)`` -> {quantity: (to_i, to_j)} per-pair contributions
     * ``particle(scene, params, fields, walls)`` -> {quantity: (N, ...) array}
     * ``constrain(scene, params, position, velocity, walls_fn)`` -> (position, velocity)
-    * ``after_pairs(scene, params, fields, walls, reduced)`` -> {quantity: (N, ...) array},
+    * ``after_pairs(scene, params, fields, walls, reduced, own)`` -> {quantity: (N, ...) array},
       called once the pair sums are reduced; ``reduced[name]`` holds the reduced pair
-      terms of each effect named in ``reads_reduced`` ({quantity: (N, ...)}).  A term that
+      terms of each effect named in ``reads_reduced`` ({quantity: (N, ...)}), and ``own``
+      is what this effect's ``particle`` returned (so work shared by both is done once).  A term that
       is a per-particle linear map of another effect's pair sum belongs here, not in
       ``pair``: applied per pair it costs a gather and a small matrix product per pair.
 
@@ -131,7 +132,7 @@ class Effect:
     def pair(self, ctx: PairContext) -> dict:
         return {}
 
-    def after_pairs(self, scene, params, fields, walls, reduced) -> dict:
+    def after_pairs(self, scene, params, fields, walls, reduced, own) -> dict:
         return {}
 
     def particle(self, scene, params, fields, walls) -> dict:

@@ -298,12 +298,26 @@ def _components(n):
     return [[n[:, b, k] for k in range(n.shape[2])] for b in range(n.shape[1])]
 
 
-def _gain_lists(scene, params, fields):
-    """:func:`_tangential_gain` as nested lists K[i][k] of (N,) arrays."""
-    d, n = wall_geometry(scene, params, fields["position"])
-    lat = ghost_tables(scene, "pressure")
-    corners = corner_pairs(scene)
-    sums = _Sums(lat, d, corners)
+def _gain_lists(scene, fields, n, sums):
+    """K_i, dimensionless, as nested lists K[i][k] of (N,) arrays: maps the pressure
+    acceleration of particle i to the extra acceleration from the ghosts' tangential
+    pressure gradient.
+
+    For a pressure field of gradient G the symmetric fluid sum
+    A_i = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2) grad W_ij, plus the ghosts' constant
+    term (which cancels its wall-normal imbalance), equals -(1/rho) M_F G, with M_F the
+    fluid's moment matrix (the unbounded lattice's M_lat I minus the ghosts').  The ghosts'
+    tangential share is (m/rho^2) T G with T = sum_b Ftt_b (I - n_b n_b) (minus corner
+    wedges), so K = -(m/rho) T M_F^{-1}.  Using the symmetric rather than the difference
+    form lets a particle where the wall meets the free surface see ghosts truncated like
+    its fluid neighbours.  K vanishes away from walls.
+
+    ``n`` (N, B, D) are the walls' normals and ``sums`` the pressure kernel's
+    :class:`_Sums` at their distances, shared with the other wall terms (computed once:
+    XLA does not always merge a second evaluation of the SDF and the table lookups).
+    """
+    lat = sums.tables
+    corners = sums.corners
     dim = scene.dim
     nb = _components(n)
     fss, ftt = sums.row("Fss"), sums.row("Ftt")           # (N, B)
@@ -323,28 +337,8 @@ def _gain_lists(scene, params, fields):
                 tang[i][j] = tang[i][j] - qtt
     vol = fields["mass"] / fields["density"]
     fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
-    # materialise the matrices once: fused onward, XLA:CPU recomputes the whole chain
-    # (table lookups included) in every consumer of every entry
-    tang, fluid, vol = jax.lax.optimization_barrier((tang, fluid, vol))
     inv = _inverse_small(fluid)
     return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
-
-
-def _tangential_gain(scene, params, fields):
-    """K_i (N, D, D), dimensionless: maps the pressure acceleration of particle i to the
-    extra acceleration from the ghosts' tangential pressure gradient.
-
-    For a pressure field of gradient G the symmetric fluid sum
-    A_i = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2) grad W_ij, plus the ghosts' constant
-    term (which cancels its wall-normal imbalance), equals -(1/rho) M_F G, with M_F the
-    fluid's moment matrix (the unbounded lattice's M_lat I minus the ghosts').  The ghosts'
-    tangential share is (m/rho^2) T G with T = sum_b Ftt_b (I - n_b n_b) (minus corner
-    wedges), so K = -(m/rho) T M_F^{-1}.  Using the symmetric rather than the difference
-    form lets a particle where the wall meets the free surface see ghosts truncated like
-    its fluid neighbours.  K vanishes away from walls.
-    """
-    k = _gain_lists(scene, params, fields)
-    return jnp.stack([jnp.stack(row, -1) for row in k], -2)
 
 
 def _inverse_small(m):
@@ -387,7 +381,7 @@ class Walls(Effect):
       Molteni      drho/dt += 2 delta h c0 m rho0 (g.n) Fs_eta / (rho c0^2)
     For a moving wall (the wavemaker's piston, velocity U) the ghosts mirror the velocity
     relative to the wall: v.n becomes (v - U).n (and v becomes v - U in the no-slip term).
-    where K is :func:`_tangential_gain` (applied in ``after_pairs`` to the fluid pressure sum A).
+    where K is :func:`_gain_lists` (applied in ``after_pairs`` to the fluid pressure sum A).
     Fourtakas diffusion sees no wall term: the ghosts are hydrostatic.  Units: SI, with
     a in m/s^2 and drho/dt in kg/m^3/s.
     """
@@ -396,41 +390,56 @@ class Walls(Effect):
 
     reads_reduced: ClassVar[tuple] = ("pressure",)
 
-    def after_pairs(self, scene, params, fields, walls, reduced):
-        """K_i A_i: the tangential gain (:func:`_tangential_gain`, per particle) applied to
-        the fluid's symmetric pressure sum A_i (the pressure effect's reduced pair terms).
-        Summed per pair this would be sum_j K_i m_j T_ij = K_i A_i, so it is applied once
-        per particle, after the reduction.  Returns (N, D) m/s^2 as ``acceleration`` and
-        again as ``wall_pair_acceleration`` (for the impulse record)."""
-        if not scene.walls or "pressure" not in reduced or "acceleration" not in reduced["pressure"]:
+    def after_pairs(self, scene, params, fields, walls, reduced, own):
+        """K_i A_i: the tangential gain (:func:`_gain_lists`, per particle, computed once in
+        :meth:`particle` and handed back as ``own["wall_gain"]``) applied to the fluid's
+        symmetric pressure sum A_i (the pressure effect's reduced pair terms).  Summed per
+        pair this would be sum_j K_i m_j T_ij = K_i A_i, so it is applied once per particle,
+        after the reduction.  Returns (N, D) m/s^2 as ``acceleration`` and again as
+        ``wall_pair_acceleration`` (for the impulse record)."""
+        gain = own.get("wall_gain")                              # [i][k] of (N,)
+        if gain is None or "pressure" not in reduced or "acceleration" not in reduced["pressure"]:
             return {}
-        gain = _gain_lists(scene, params, fields)               # [i][k] of (N,)
         a_p = reduced["pressure"]["acceleration"]               # (N, D)
         dim = scene.dim
         acc = jnp.stack([sum(gain[i][k] * a_p[:, k] for k in range(dim)) for i in range(dim)], -1)
         return {"acceleration": acc, "wall_pair_acceleration": acc}
 
     def particle(self, scene, params, fields, walls):
+        """Per-particle wall terms: ``acceleration`` (N, D), ``density_rate`` (N,) with
+        continuity density, per-body ``wall_acceleration`` (N, B, D) when the scene records
+        the impulse (box-corner corrections go to the body whose normal they act along, so
+        the bodies' sum is the particle's wall term), and ``wall_gain`` for
+        :meth:`after_pairs`."""
         d, n = walls                                   # (N, B), (N, B, D)
         if d.shape[1] == 0:
             return {}
-        acc_b, drho = self._body_lists(scene, params, fields, walls)
+        acc_b, drho, gain = self._body_lists(scene, params, fields, walls)
         out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
         if scene.density_method == "continuity":
             out["density_rate"] = drho
         if scene.has("impulse"):
-            out["wall_acceleration"] = _stack_bodies(acc_b)   # per body, for the impulse record
+            # per body, for the impulse record.  XLA:CPU recomputes every body's terms in
+            # this second consumer (+17 % flops in the 2D beach's rates); optimization
+            # barriers do not stop it (they are gone from the compiled module), and summing
+            # the total from the stack instead made it worse (+27 %)
+            out["wall_acceleration"] = _stack_bodies(acc_b)
+        if gain is not None:
+            out["wall_gain"] = gain
         return out
 
     def body_terms(self, scene, params, fields, walls):
         """Acceleration of each particle due to each wall body (N, B, D), m/s^2, and the
-        total wall density rate (N,), kg/m^3/s.  Box-corner corrections go to the body
-        whose normal they act along, so the bodies' sum is the particle's wall term."""
-        acc_b, drho = self._body_lists(scene, params, fields, walls)
+        total wall density rate (N,), kg/m^3/s, without the tangential gain's share of the
+        fluid pressure sum (:meth:`after_pairs`, which acts along the walls).  Box-corner
+        corrections go to the body whose normal they act along, so the bodies' sum is the
+        particle's per-particle wall term.  Used by :func:`sphjax.recorders.wall_pressure`."""
+        acc_b, drho, _ = self._body_lists(scene, params, fields, walls)
         return _stack_bodies(acc_b), drho
 
     def _body_lists(self, scene, params, fields, walls):
-        """:meth:`body_terms` as lists: acc[b][k] (N,) per body and component, and drho (N,)."""
+        """Wall terms as lists: acc[b][k] (N,) per body and component, drho (N,), and the
+        tangential gain K[i][k] (:func:`_gain_lists`; None without the pressure effect)."""
         d, n = walls
         dim, n_body = scene.dim, d.shape[1]
         rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
@@ -452,6 +461,7 @@ class Walls(Effect):
         vn = [sum(nb[b][k] * rel[b][k] for k in range(dim)) for b in range(n_body)]
         acc = [[jnp.zeros_like(rho) for _ in range(dim)] for _ in range(n_body)]
         drho = jnp.zeros_like(rho)
+        gain = None
 
         def add_along_normal(b, mag):
             for k in range(dim):
@@ -471,7 +481,7 @@ class Walls(Effect):
                 hydro_mag[b2] = hydro_mag[b2] - c_g * (g1 * q("Fs1s2") + g2 * q("Fs2s2"))
             # the tangential gain (see ``after_pairs``) acts on the fluid's symmetric pressure
             # acceleration plus these constant terms, which cancel its wall-normal part
-            gain = _gain_lists(scene, params, fields)
+            gain = _gain_lists(scene, fields, n, sums)
             for b in range(n_body):
                 const = [const_mag[b] * nb[b][k] for k in range(dim)]
                 for i in range(dim):
@@ -510,7 +520,7 @@ class Walls(Effect):
             for c, (b1, b2) in enumerate(corners):
                 rate = rate - gn[b1] * sums.corner("Fs1_eta", c) - gn[b2] * sums.corner("Fs2_eta", c)
             drho = drho + k * rate
-        return acc, drho
+        return acc, drho, gain
 
     def constrain(self, scene, params, position, velocity, walls_fn):
         margin = PROJECTION_MARGIN * scene.spacing

@@ -34,6 +34,9 @@ def beach():
 def test_beach_run_is_stable_and_contained(beach):
     scene, result = beach
     assert result.error is None and np.all(result.frames["status"] == 0)
+    # the config's jittered partner count sizes the neighbour list for the whole run (the
+    # lattice count re-allocated twice, each a recompile), and every chunk is one program
+    assert result.stats["reallocations"] == 0
     x = result.frames["position"]
     assert np.all(x >= np.asarray(scene.lower)) and np.all(x <= np.asarray(scene.upper))
     # no particle inside the beach: the bundled profile, z = (x - 1.3) / 19.85 above the toe

@@ -1,0 +1,100 @@
+"""Buchner (2002) dam break wall pressure (issue 2) at CI size: column 2H x H in a tank
+5.366H long, the far wall's pressure at y = 0.2H, H/dx = 20 (800 particles), to tau = 4.3.
+
+Two measures of the wall pressure (experiments/validation/dam_break_buchner.py has the
+full-resolution runs):
+  * the wall load, :func:`sphjax.recorders.wall_pressure`: the normal force the wall takes
+    per unit area (Newton's third law on the wall terms), what a transducer measures;
+  * the particle probe, :func:`sphjax.recorders.probe_pressure`: a Shepard average of the
+    pressures of the particles within the kernel support of the wall point.
+At rest both are rho0 g (H - y).  In the run-up after the impact the first particle layer
+at the wall carries a pressure excess that the wall does not feel (the wall continuity term
+2 m v.n sum F s counts the approach of mirrored ghosts, twice the approach to the fixed ghost
+lattice that sets the wall force, so a particle that reaches the wall from the bulk keeps a
+density surplus of up to the ghosts' kernel share); the probe reads it and over-predicts the
+plateau by 30-70 % at H/dx 10-40, the wall load does not.  The plateau criterion is checked
+on the wall load; the probe's excess is recorded as a strict xfail.
+"""
+from __future__ import annotations
+
+import fcntl
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sphjax
+from sphjax.recorders import probe_pressure, wall_pressure
+from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_PLATEAU, buchner_config, free_surface, impact_time,
+                               plateau_pressure)
+
+ROOT = Path(__file__).resolve().parents[2]
+H = BUCHNER_DEPTH
+G = 9.81
+RHO0 = 1000.0
+RESOLUTION = 20
+
+pytestmark = pytest.mark.slow
+
+
+def _measurements():
+    """Run the scene once: p* = p / (rho0 g H) of both measures at the far-wall probe.  And
+    the wall load in the settled hydrostatic tank (configs/hydrostatic_2d.yaml, 1 m deep,
+    H/dx = 20, after 0.5 s) on both side walls and the floor, over rho0 g (H_s - y)."""
+    scene = sphjax.build_scene(sphjax.parse_config(buchner_config(RESOLUTION, 4.3, frame_tau=0.02),
+                                                   source="test_buchner"))
+    f = sphjax.run(scene).frames
+    probe = np.array([5.366 * H, 0.2 * H])
+    tank = sphjax.load_scene(ROOT / "configs" / "hydrostatic_2d.yaml",
+                             ["particles.spacing=0.05", "solver.t_end=0.5", "solver.frame_interval=0.5"])
+    ft = sphjax.run(tank).frames
+    last = {k: ft[k][-1:] for k in ("position", "velocity", "density", "pressure", "time")}
+    surface = free_surface(last["position"][0], tank.spacing)
+    points = np.array([[0.0, 0.2], [0.0, 0.6], [2.0, 0.4], [0.5, 0.0], [1.3, 0.0]])
+    rest = np.array([wall_pressure(tank, last, p)[0] for p in points])
+    return {"tau": f["time"] * np.sqrt(G / H),
+            "load": wall_pressure(scene, f, probe) / (RHO0 * G * H),
+            "probe": probe_pressure(f, probe, scene.smoothing_length, mass=scene.mass,
+                                    kernel=scene.config.kernels.for_quantity("pressure")) / (RHO0 * G * H),
+            "rest_load": rest / (tank.eos.rest_density * G * (surface - points[:, 1]))}
+
+
+@pytest.fixture(scope="module")
+def buchner(tmp_path_factory, worker_id):
+    """Measurements of the H/dx = 20 run (computed once per session under pytest-xdist)."""
+    if worker_id == "master":
+        data = _measurements()
+    else:
+        root = tmp_path_factory.getbasetemp().parent
+        with open(root / "buchner.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            cached = root / "buchner.npz"
+            if not cached.exists():
+                np.savez(cached, **_measurements())
+            data = dict(np.load(cached))
+    tau = data["tau"]
+    print(f"\nBuchner H/dx = {RESOLUTION}: wall load plateau {plateau_pressure(tau, data['load']):.3f}, "
+          f"impact {impact_time(tau, data['load']):.3f}; particle probe plateau "
+          f"{plateau_pressure(tau, data['probe']):.3f}, impact {impact_time(tau, data['probe']):.3f}")
+    return data
+
+
+def test_wall_load_at_rest_is_hydrostatic(buchner):
+    # the settled tank: side walls at y = 0.2, 0.6 and 0.4 m, floor at x = 0.5 and 1.3 m
+    np.testing.assert_allclose(buchner["rest_load"], 1.0, atol=0.02)
+
+
+def test_wall_load_plateau_matches_buchner(buchner):
+    value, tol = BUCHNER_PLATEAU
+    plateau = plateau_pressure(buchner["tau"], buchner["load"])
+    assert abs(plateau - value) <= tol, f"wall-load plateau p* = {plateau:.3f}, criterion {value} +- {tol}"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "open (issue 2): the first particle layer at the wall carries a pressure excess in the run-up "
+    "(mirror-velocity continuity against a fixed ghost lattice); the particle probe reads it and gives "
+    "a plateau of ~0.77 at H/dx = 20, the wall load ~0.53"))
+def test_particle_probe_plateau_matches_buchner(buchner):
+    value, tol = BUCHNER_PLATEAU
+    plateau = plateau_pressure(buchner["tau"], buchner["probe"])
+    assert abs(plateau - value) <= tol, f"particle-probe plateau p* = {plateau:.3f}, criterion {value} +- {tol}"
