@@ -16,5 +16,5 @@ constraints:
   keep_out: [{lower: [0.3], upper: [0.55]}]     # navigation channel
   in_water: true
 optimizer: {name: adam, learning_rate: 0.01}
-smoothing: {members: 2, sigma: 0.05}            # ensemble-averaged gradient (see README)
+smoothing: {members: 2, sigma: 0.05, gradient: finite_difference}   # differences of the smoothed loss (see README)
 iterations: 12

@@ -76,7 +76,8 @@ def cmd_optimize(args) -> int:
     s = study.scene
     print(f"design study {Path(args.config).name}: scene {s.name}, {s.n_particles} particles, "
           f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
-          f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s)")
+          f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s), "
+          f"{study.config.smoothing.gradient.replace('_', ' ')} gradient")
     try:
         summary = design.run_study(study, out, resume=args.resume, progress=not args.no_progress,
                                    iterations=args.iterations)

@@ -8,11 +8,14 @@ the fluid that the current structure displaces, runs the checkpointed rollout an
 reads the shore-impulse record (:mod:`sphjax.impulse`).
 
 Free-surface SPH is chaotic, so the gradient of one long rollout is noisy (see the
-README's design section).  The remedy here is an ensemble: the loss is averaged over
-``members`` rollouts whose initial particle positions are jittered by ``sigma``
-lattice spacings (common random numbers, fixed across iterations, so the smoothed
-objective is deterministic), vmapped in one compiled call; optionally the update is
-clipped by its global norm.
+README's design section).  The loss can be averaged over ``members`` rollouts whose
+initial particle positions are jittered by ``sigma`` lattice spacings (common random
+numbers, fixed across iterations, so the smoothed objective is deterministic), vmapped
+in one compiled call.  Its gradient is taken in reverse mode (``smoothing.gradient:
+pathwise``, optionally over truncated windows, ``smoothing.truncate``) or by central
+differences of the smoothed loss (``finite_difference``: forward rollouts only, the
+remedy measured to work on long horizons, :func:`central_difference_fn`); optionally
+the update is clipped by its global norm.
 """
 from __future__ import annotations
 
@@ -82,9 +85,31 @@ class OptimizerConfig(_Model):
 
 
 class Smoothing(_Model):
+    """How the design gradient is taken.  ``members``, ``sigma``, ``seed``: the loss is
+    the mean over ``members`` rollouts with initial positions jittered by ``sigma``
+    lattice spacings (fixed draws: common random numbers).  ``gradient``: ``pathwise``
+    (reverse mode through the rollout; with ``truncate``, the gradient through the
+    fluid state is stopped every ``truncate`` frames) or ``finite_difference`` (central
+    differences of that ensemble loss, a step of ``step`` x each variable's bound range,
+    one-sided at a bound: forward rollouts only, (2 P + 1) x members of them for P
+    variable components, vmapped in one call; the material and penalty terms keep
+    their exact gradients).  Measured on the 2D flume (README, gradient_remedy.py): at
+    1,288 steps reverse-mode gradients of single rollouts are 0.4-12 % of the smoothed
+    slope and disagree in sign, truncated ones 1-12 %; central differences of single
+    jittered rollouts have its sign in every draw and lie within a factor 1.6 of it (at
+    2,576 steps: reverse mode -395, +990, -30; 10 % differences CV 0.21, 8/8 signs)."""
     members: int = Field(1, ge=1, le=64)
     sigma: float = Field(0.05, ge=0, le=0.5, description="position jitter, lattice spacings")
     seed: int = 0
+    gradient: Literal["pathwise", "finite_difference"] = "pathwise"
+    step: float = Field(0.1, gt=0, le=0.5, description="finite-difference step, fraction of the bound range")
+    truncate: Optional[int] = Field(None, ge=1, description="pathwise: frames per gradient window")
+
+    @model_validator(mode="after")
+    def _truncate_is_pathwise(self):
+        if self.truncate is not None and self.gradient != "pathwise":
+            raise ValueError("truncate applies to the pathwise gradient only")
+        return self
 
 
 class DesignConfig(_Model):
@@ -278,9 +303,21 @@ def with_variables(params, structure, variables: dict):
     return {**params, "solids": solids}
 
 
+def _cut_gradient(state, cut):
+    """The state with the gradient through its dynamic fields (position, velocity,
+    density and their rates) stopped where ``cut`` (a traced bool) holds.  The masses
+    (a direct function of the design through :func:`displaced_mass`) and the running
+    records keep theirs, so the impulse accumulated after the cut still reaches the
+    parameters through the walls and the masses, and the impulse before it is kept."""
+    def cut_(x):
+        return jnp.where(cut, jax.lax.stop_gradient(x), x)
+    return state.replace(position=cut_(state.position), velocity=cut_(state.velocity), density=cut_(state.density),
+                         acceleration=cut_(state.acceleration), density_rate=cut_(state.density_rate))
+
+
 def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structure: str | None = None,
             members: int = 1, sigma: float = 0.0, seed: int = 0, capacity_factor: float | None = None,
-            with_status: bool = False):
+            with_status: bool = False, truncate: int | None = None):
     """A pure ``params -> loss`` (shore impulse in N s, or N s per metre in 2D) of a whole
     rollout of ``scene`` to its end time.
 
@@ -296,6 +333,11 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
       capacity_factor: neighbour-buffer head-room (the ensemble shares one allocation).
       with_status: return ``(loss, status)``, status the OR of the members' bitmasks
         (non-zero: the rollout was not clean and its gradient is not to be trusted).
+      truncate: truncated-horizon gradient: every ``truncate`` frames the gradient
+        through the fluid state is stopped (:func:`_cut_gradient`), so reverse mode
+        returns the sum of the windows' sensitivities (each window's impulse to the
+        design, given the state it starts from).  The loss value is unchanged; None,
+        or ``truncate >= scene.n_frames``, is the full gradient.
 
     The function is jittable and differentiable (reverse mode, checkpointed per frame
     and step, so memory grows with the number of frames).
@@ -307,8 +349,12 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
     sim = dataclasses.replace(build(scene), freeze_massless=structure is not None)
     _, state0, nbrs0 = sim.init(capacity_factor=capacity_factor if capacity_factor else 1.5)
     n_frames = scene.n_frames
-    rng = np.random.default_rng(seed)
-    jitter = rng.normal(size=(members,) + state0.position.shape) * sigma * scene.spacing if sigma > 0 else None
+
+    def draw_offsets(m, sig, sd):
+        """(m, N, D) initial-position offsets, m: ``sig`` spacings, normal, from seed ``sd``."""
+        return np.random.default_rng(sd).normal(size=(m,) + state0.position.shape) * sig * scene.spacing
+
+    jitter = draw_offsets(members, sigma, seed) if sigma > 0 else None
 
     def one(params, offset):
         st = state0
@@ -321,11 +367,13 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
             st = st.replace(position=jnp.where((st.mass > 0)[:, None], x, st.position))
         st = sim.prime_fn(params, st, nbrs0)
 
-        def body(c, _):
+        def body(c, i):
             s_, nb = c
+            if truncate:            # static: an untruncated rollout never traces the cut
+                s_ = _cut_gradient(s_, (i > 0) & (i % truncate == 0))
             s_, nb, _ = sim.frame_fn(params, s_, nb)
             return (s_, nb), None
-        (st, _), _ = jax.lax.scan(body, (st, nbrs0), None, length=n_frames)
+        (st, _), _ = jax.lax.scan(body, (st, nbrs0), jnp.arange(n_frames))
         return st
 
     def one_loss(params, offset):
@@ -346,12 +394,44 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
     def f(params):
         return with_jitter(params, jitter)
     f.with_jitter = with_jitter
-    f.draw_offsets = lambda m, sig, sd: (np.random.default_rng(sd).normal(size=(m,) + state0.position.shape)
-                                         * sig * scene.spacing)
+    f.draw_offsets = draw_offsets
     f.scene = scene
     f.simulation = sim
     f.final_state = lambda params: one(params, None)      # the plain rollout's last state (records)
     return f
+
+
+def central_difference_fn(fun, step: dict, lower: dict, upper: dict):
+    """Central differences of ``fun`` along every component of its argument, all the
+    2 P + 1 points (the centre, then +step and -step along each of the P components)
+    in one vmapped call.
+
+    Args:
+      fun: a pure, vmappable ``variables -> (value, aux)``, variables a dict of arrays and
+        value a scalar.
+      step, lower, upper: dicts with the keys of ``variables`` (values broadcast to their
+        shapes): the step and the bounds; a point is clipped to its bounds, so the
+        difference is one-sided at a bound (and zero where lower == upper).
+
+    Returns:
+      ``variables -> (value, aux, grad, aux_all)``: value and aux at ``variables``, the
+      gradient (a dict like ``variables``) and aux at every point (leading axis 2 P + 1).
+    """
+    from jax.flatten_util import ravel_pytree
+
+    def fd(variables):
+        x, unravel = ravel_pytree(variables)
+        flat = lambda d: ravel_pytree({k: jnp.broadcast_to(jnp.asarray(d[k], x.dtype), jnp.shape(variables[k]))
+                                       for k in variables})[0]
+        s, lo, hi = flat(step), flat(lower), flat(upper)
+        up, down = jnp.minimum(x + s, hi) - x, x - jnp.maximum(x - s, lo)
+        eye = jnp.eye(x.size, dtype=x.dtype)
+        points = jnp.concatenate([x[None], x + eye * up[:, None], x - eye * down[:, None]])
+        values, aux = jax.vmap(lambda xi: fun(unravel(xi)))(points)
+        n, span = x.size, up + down
+        g = jnp.where(span > 0, (values[1:n + 1] - values[n + 1:]) / jnp.where(span > 0, span, 1), 0.0)
+        return values[0], jax.tree.map(lambda a: a[0], aux), unravel(g), aux
+    return fd
 
 
 # ---------------------------------------------------------------- projection
@@ -475,9 +555,12 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     out.mkdir(parents=True, exist_ok=True)
     cap = [scene.config.neighbours.capacity_factor * 1.3]
 
+    sm = conf.smoothing
+
     def make():
-        return loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=conf.smoothing.members,
-                       sigma=conf.smoothing.sigma if conf.smoothing.members > 1 else 0.0, seed=conf.smoothing.seed, capacity_factor=cap[0], with_status=True)
+        return loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=sm.members,
+                       sigma=sm.sigma if sm.members > 1 else 0.0, seed=sm.seed, capacity_factor=cap[0],
+                       with_status=True, truncate=sm.truncate)
     f = make()
     params0 = scene.initial_params()
     opt = make_optimizer(conf.optimizer)
@@ -503,16 +586,42 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     if history:
         impulse0 = history[0]["impulse"]
 
-    def objective(v, ref):
-        params = with_variables(params0, name, v)
-        imp, status = f(params)
-        part_imp = imp / ref if conf.loss.normalise else imp
-        mat = material(scene, params, name) if scene.walls else 0.0
-        part_mat = conf.loss.material_weight * mat
-        part_pen = penalty(scene, conf, params) if conf.constraints.method == "penalty" else 0.0
-        return part_imp + part_mat + part_pen, (imp, status, part_imp, part_mat, part_pen, mat)
+    def impulse_objective(v, ref):
+        imp, status = f(with_variables(params0, name, v))
+        return (imp / ref if conf.loss.normalise else imp), (imp, status)
 
-    grad_fn = jax.jit(jax.value_and_grad(objective, has_aux=True))
+    def other_objective(v):
+        params = with_variables(params0, name, v)
+        mat = material(scene, params, name) if scene.walls else jnp.zeros(())
+        part_mat = conf.loss.material_weight * mat
+        part_pen = penalty(scene, conf, params) if conf.constraints.method == "penalty" else jnp.zeros(())
+        return part_mat + part_pen, (part_mat, part_pen, mat)
+
+    def objective(v, ref):
+        part_imp, (imp, status) = impulse_objective(v, ref)
+        other, (part_mat, part_pen, mat) = other_objective(v)
+        return part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat)
+
+    def smoothed_value_and_grad(v, ref):
+        """smoothing.gradient = finite_difference: central differences of the (ensemble)
+        impulse term, exact gradients of the material and penalty terms."""
+        fd = central_difference_fn(lambda u: impulse_objective(u, ref),
+                                   {k: sm.step * (np.asarray(b.upper, float) - np.asarray(b.lower, float))
+                                    for k, b in conf.variables.items()},
+                                   {k: b.lower for k, b in conf.variables.items()},
+                                   {k: b.upper for k, b in conf.variables.items()})
+        part_imp, (imp, _), g_imp, (_, statuses) = fd(v)
+        status = jax.lax.reduce(statuses, np.int32(0), jax.lax.bitwise_or, (0,))   # every point must be clean
+        (other, (part_mat, part_pen, mat)), g_other = jax.value_and_grad(other_objective, has_aux=True)(v)
+        grad = jax.tree.map(jnp.add, g_imp, g_other)
+        return (part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat)), grad
+
+    def make_grad_fn():
+        if sm.gradient == "finite_difference":
+            return jax.jit(smoothed_value_and_grad)
+        return jax.jit(jax.value_and_grad(objective, has_aux=True))
+
+    grad_fn = make_grad_fn()
 
     def grow():
         """Re-allocate the neighbour buffers 1.5x larger (an overflow is never accepted)."""
@@ -522,7 +631,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         cap[0] *= 1.5
         log(f"neighbour list overflowed: re-allocating with capacity factor {cap[0]:.2f}")
         f = make()
-        grad_fn = jax.jit(jax.value_and_grad(objective, has_aux=True))
+        grad_fn = make_grad_fn()
 
     if impulse0 is None:
         t0 = time.perf_counter()

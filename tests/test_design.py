@@ -131,3 +131,71 @@ def test_optimize_cli_writes_design_nc_best_config_and_resumes(tmp_path):
     assert ds.sizes["iteration"] == 3
     summary = json.loads((out / "summary.json").read_text())
     assert summary["iterations"] == 3
+
+
+def test_central_difference_fn_is_exact_on_quadratics_and_one_sided_at_bounds():
+    """The finite-difference remedy's estimator: exact on a quadratic (central), one-sided
+    and still exact for a linear term at a bound, zero where the bounds pin a component,
+    and the value and aux at the centre."""
+    a = jnp.asarray([1.0, -2.0, 0.5])
+
+    def fun(v):
+        x = jnp.concatenate([v["u"], v["w"][None]])
+        return jnp.sum(a * x) + 3.0 * x[0] ** 2, x[0]
+
+    v = {"u": jnp.asarray([0.2, 0.7]), "w": jnp.asarray(0.9)}
+    fd = design.central_difference_fn(fun, {"u": 0.05, "w": 0.05}, {"u": [0.0, 0.7], "w": 0.0},
+                                      {"u": [1.0, 0.7], "w": 0.92})
+    value, aux, g, aux_all = jax.jit(fd)(v)
+    assert float(value) == pytest.approx(float(fun(v)[0]), rel=1e-6) and float(aux) == pytest.approx(0.2)
+    assert aux_all.shape == (2 * 3 + 1,)
+    assert float(g["u"][0]) == pytest.approx(1.0 + 6.0 * 0.2, rel=1e-4)     # central: exact for x^2
+    assert float(g["u"][1]) == 0.0                                          # pinned by lower == upper
+    assert float(g["w"]) == pytest.approx(0.5, rel=1e-3)                    # one-sided at the upper bound
+
+
+@pytest.mark.slow
+def test_truncated_horizon_gradient(tmp_path):
+    """smoothing.truncate: a window as long as the rollout is the full gradient, to
+    rounding; one frame per window leaves the loss unchanged but changes its gradient
+    (the cut is applied) and keeps it finite.  Slow only by its three reverse-mode
+    compiles (~45 s each on a shared 2-core machine)."""
+    scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02)))
+    p0 = scene.initial_params()
+    v0 = {"crest_height": p0["solids"]["breakwater"]["crest_height"]}
+
+    def value_and_grad(truncate):
+        f = design.loss_fn(scene, structure="breakwater", truncate=truncate)
+        return jax.jit(jax.value_and_grad(lambda v: f(design.with_variables(p0, "breakwater", v))))(v0)
+
+    full, g_full = value_and_grad(None)
+    same, g_same = value_and_grad(scene.n_frames)
+    cut, g_cut = value_and_grad(1)
+    g_full, g_same, g_cut = (float(g["crest_height"]) for g in (g_full, g_same, g_cut))
+    assert float(same) == float(full) and float(cut) == pytest.approx(float(full), rel=1e-6)
+    assert g_same == pytest.approx(g_full, rel=1e-5)
+    assert np.isfinite(g_cut) and abs(g_cut - g_full) > 1e-3 * abs(g_full)
+
+
+def test_finite_difference_smoothing_in_a_study(tmp_path):
+    """smoothing.gradient = finite_difference: one iteration's recorded gradient is the
+    central difference of the loss it records, and truncate is refused with it."""
+    path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
+    study = design.load_study(path)
+    summary = design.run_study(study, tmp_path / "out", progress=False, log=lambda *a: None)
+    assert summary["iterations"] == 1
+    ds = xr.open_dataset(tmp_path / "out" / "design.nc")
+    g = float(ds["grad_crest_height"].values.ravel()[0])
+    h = float(ds["param_crest_height"].values.ravel()[0])
+    impulse0 = float(ds["impulse"][0])
+    ds.close()
+    conf = study.config
+    f = design.loss_fn(study.scene, conf.loss.kind, structure="breakwater",
+                      capacity_factor=study.scene.config.neighbours.capacity_factor * 1.3)
+    p0 = design.project(study.scene, conf, study.scene.initial_params())
+    lj = jax.jit(lambda hh: f(design.with_variables(p0, "breakwater", {"crest_height": hh})))
+    eps = 0.05 * (0.08 - 0.02)
+    fd = (float(lj(jnp.float32(h + eps))) - float(lj(jnp.float32(h - eps)))) / (2 * eps) / impulse0
+    assert np.isfinite(g) and g == pytest.approx(fd, rel=2e-2, abs=1e-6)
+    with pytest.raises(sphjax.config.ConfigError, match="truncate"):
+        design.load_study(_study(tmp_path, smoothing={"gradient": "finite_difference", "truncate": 2}))

@@ -16,6 +16,9 @@ The remedy works if the ensemble CV is below the single-rollout CV (about 1/sqrt
 for independent members) and the ensemble mean is closer to the smoothed FD than a single
 rollout typically is.
 
+(Measured: it does not, reliably; gradient_remedy.py measures the remedy that does, central
+differences of the jittered loss, ``smoothing.gradient: finite_difference``.)
+
 Run: python experiments/design/gradient_noise.py [--horizons 0.35 0.7 1.4] [--seeds 4]
      [--ensembles 3] [--members 4]
 Prints a markdown table; writes experiments/design/out/gradient_noise.json.
