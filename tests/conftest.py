@@ -2,6 +2,9 @@
 from __future__ import annotations
 
 import copy
+import fcntl
+
+import numpy as np
 
 import pytest
 
@@ -39,3 +42,20 @@ def dam_break_dict(spacing=0.004, effects=None, dim=2, t_end=0.02, frame=0.01, *
 @pytest.fixture
 def tiny_dam_break():
     return sphjax.build_scene(sphjax.parse_config(dam_break_dict()))
+
+
+def shared(name, compute, tmp_path_factory, worker_id) -> dict:
+    """``compute()`` (a dict of numbers and numpy arrays) once per test session.
+
+    Without xdist it is computed in place; under xdist the first worker to ask computes
+    it under a lock and saves it, and the others load the saved copy.
+    """
+    if worker_id == "master":
+        return compute()
+    root = tmp_path_factory.getbasetemp().parent
+    with open(root / f"shared_{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        cached = root / f"shared_{name}.npz"
+        if not cached.exists():
+            np.savez(cached, **compute())
+        return dict(np.load(cached))

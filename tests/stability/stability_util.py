@@ -2,26 +2,7 @@
 workers through a file lock (as in tests/validation/test_dam_break.py)."""
 from __future__ import annotations
 
-import fcntl
-
-import numpy as np
-
-
-def shared(name, compute, tmp_path_factory, worker_id) -> dict:
-    """``compute()`` (a dict of numbers and numpy arrays) once per test session.
-
-    Without xdist it is computed in place; under xdist the first worker to ask computes
-    it under a lock and saves it, and the others load the saved copy.
-    """
-    if worker_id == "master":
-        return compute()
-    root = tmp_path_factory.getbasetemp().parent
-    with open(root / f"stability_{name}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        cached = root / f"stability_{name}.npz"
-        if not cached.exists():
-            np.savez(cached, **compute())
-        return dict(np.load(cached))
+from conftest import shared  # noqa: F401  (re-exported for the stability tests)
 
 
 def report(name, m, **extra):

@@ -17,13 +17,13 @@ on the wall load; the probe's excess is recorded as a strict xfail.
 """
 from __future__ import annotations
 
-import fcntl
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import sphjax
+from conftest import shared
 from sphjax.recorders import probe_pressure, wall_pressure
 from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_PLATEAU, buchner_config, free_surface, impact_time,
                                plateau_pressure)
@@ -62,16 +62,7 @@ def _measurements():
 @pytest.fixture(scope="module")
 def buchner(tmp_path_factory, worker_id):
     """Measurements of the H/dx = 20 run (computed once per session under pytest-xdist)."""
-    if worker_id == "master":
-        data = _measurements()
-    else:
-        root = tmp_path_factory.getbasetemp().parent
-        with open(root / "buchner.lock", "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
-            cached = root / "buchner.npz"
-            if not cached.exists():
-                np.savez(cached, **_measurements())
-            data = dict(np.load(cached))
+    data = shared("buchner", _measurements, tmp_path_factory, worker_id)
     tau = data["tau"]
     print(f"\nBuchner H/dx = {RESOLUTION}: wall load plateau {plateau_pressure(tau, data['load']):.3f}, "
           f"impact {impact_time(tau, data['load']):.3f}; particle probe plateau "
