@@ -63,7 +63,7 @@ def _compiled(scene, steps):
         (state, nbrs), _ = jax.lax.scan(body, (state, nbrs), None, length=steps)
         return state, nbrs
 
-    fn = jax.jit(many).lower(params, state, nbrs).compile()
+    fn = sim.jit(many).lower(params, state, nbrs).compile()
     jax.block_until_ready(fn(params, state, nbrs))
     return lambda: jax.block_until_ready(fn(params, state, nbrs))
 

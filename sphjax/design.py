@@ -40,6 +40,7 @@ from sphjax.config import ConfigError, SceneConfig, _format_error, _Model, apply
 from sphjax.geometry import sdf as sdf_lib
 from sphjax.scene import Scene, build_scene
 from sphjax.simulate import build
+from sphjax.simulate import jit as sim_jit
 from sphjax.state import Status
 
 
@@ -340,7 +341,15 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
         or ``truncate >= scene.n_frames``, is the full gradient.
 
     The function is jittable and differentiable (reverse mode, checkpointed per frame
-    and step, so memory grows with the number of frames).
+    and step, so memory grows with the number of frames).  The loss is piecewise smooth:
+    a wall's normal is only continuous on the normal rays of a polygon's vertices, so at
+    a design whose rays pass through lattice points (round numbers on the lattice) it has
+    a kink and reverse mode gives one one-sided derivative; and with ``structure`` the
+    partly massive particles within half a spacing of it make it rough on micrometre
+    scales, where central differences need steps of 1e-6 m or less to find the local
+    slope (experiments/design/masked_gradient_check.py).  Jit it with :func:`sphjax.jit`
+    (``jax.jit`` with the simulator's XLA options), not a plain ``jax.jit``, which runs it
+    slower on CPU.
     """
     if not scene.has("impulse"):
         raise ValueError(f"scene {scene.name}: the design loss needs the 'impulse' effect in its effect list")
@@ -618,8 +627,8 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
 
     def make_grad_fn():
         if sm.gradient == "finite_difference":
-            return jax.jit(smoothed_value_and_grad)
-        return jax.jit(jax.value_and_grad(objective, has_aux=True))
+            return sim_jit(smoothed_value_and_grad)
+        return sim_jit(jax.value_and_grad(objective, has_aux=True))
 
     grad_fn = make_grad_fn()
 
@@ -636,7 +645,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     if impulse0 is None:
         t0 = time.perf_counter()
         while True:
-            imp0, st0 = jax.jit(f)(params0)
+            imp0, st0 = sim_jit(f)(params0)
             if int(st0) & Status.NEIGHBOUR_OVERFLOW:
                 grow()
                 continue
@@ -753,7 +762,7 @@ def shore_profile(study: Study, params) -> tuple[np.ndarray, np.ndarray]:
     design objective's rollout at ``params`` (the plain rollout, no ensemble)."""
     c = study.config
     f = loss_fn(study.scene, c.loss.kind, c.loss.part, structure=c.structure)
-    st = jax.jit(f.final_state)(params)
+    st = sim_jit(f.final_state)(params)
     scene = f.scene
     part = c.loss.part or impulse.shore_name(scene)
     k = impulse.part_index(scene, part)

@@ -170,6 +170,7 @@ def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None
     import jax.numpy as jnp
 
     from sphjax.effects.walls import Walls, wall_geometry
+    from sphjax.simulate import jit as sim_jit
 
     if not scene.walls:
         raise ValueError("wall_pressure needs a scene with walls")
@@ -195,7 +196,7 @@ def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None
     background = scene.eos.background_pressure
     walls = Walls()
 
-    @jax.jit
+    @sim_jit
     @jax.vmap
     def loads(params, x, v, rho, p):
         fields = {"position": x, "velocity": v, "density": rho, "pressure": p - background, "mass": mass}

@@ -38,6 +38,13 @@ def compiler_options() -> dict:
     return {}
 
 
+def jit(fn, **kwargs):
+    """``jax.jit(fn, **kwargs)`` with :func:`compiler_options`: use it (as ``sphjax.jit``) for
+    anything that runs a rollout, e.g. ``sphjax.jit(jax.value_and_grad(design.loss_fn(scene)))``.
+    A plain ``jax.jit`` of the same function runs the same maths about 2x slower on CPU."""
+    return jax.jit(fn, compiler_options=compiler_options(), **kwargs)
+
+
 def enable_dtype(dtype: str):
     """float64 scenes need JAX's x64 mode (a process-wide switch)."""
     if dtype == "float64" and not jax.config.jax_enable_x64:
@@ -65,7 +72,7 @@ class Simulation:
     # ------------------------------------------------------------ set-up (host)
     def jit(self, fn, **kwargs):
         """``jax.jit(fn, **kwargs)`` with this backend's :func:`compiler_options`."""
-        return jax.jit(fn, compiler_options=compiler_options(), **kwargs)
+        return jit(fn, **kwargs)
 
     def init(self, params=None, capacity_factor=None):
         """Initial (params, state, nbrs) on the host."""

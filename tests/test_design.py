@@ -48,10 +48,44 @@ def test_shore_impulse_gradient_matches_central_differences():
     names = ("center", "crest_height", "crest_width")
     v0 = {k: p0["solids"]["breakwater"][k] for k in names}
     loss = lambda v: f(design.with_variables(p0, "breakwater", v))
-    value, grad = jax.jit(jax.value_and_grad(loss))(v0)
+    value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)
     assert np.isfinite(float(value)) and float(value) > 0
-    lj = jax.jit(loss)
+    lj = sphjax.jit(loss)
     eps = 6e-6
+    for k in names:
+        fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
+        ad = float(np.sum(grad[k]))
+        assert abs(ad - float(fd)) <= 0.05 * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
+
+
+@pytest.mark.slow
+def test_masked_shore_impulse_gradient_matches_central_differences():
+    """The design studies' masked mode (fluid filled without the structure, displaced
+    particles removed through their masses, massless ones frozen), 215 steps in float64:
+    reverse mode agrees with central differences (step 1e-6 m) to 5 % in every component
+    (measured: 0.06 %, 0.02 %, 0.005 %; experiments/design/masked_gradient_check.py).
+
+    The mound is moved off the lattice: with wave_dict()'s round numbers six fluid
+    particles lie exactly on normal rays from the mound's vertices, where the wall normal
+    is only continuous, so the loss has a kink at that design in both modes (one-sided
+    centre derivatives 1.536 and 1.765 at 1e-7 m in masked mode; reverse mode gives one
+    side, central differences their mean).  The masked objective is also rough on
+    micrometre scales (the partly massive particles within half a spacing of the
+    structure): central differences at 3e-6 m and 1e-5 m are not the local slope."""
+    jax.config.update("jax_enable_x64", True)
+    raw = wave_dict()
+    raw["solids"][0]["shape"].update(center=[0.3833], crest_height=0.0613, crest_width=0.0217)
+    scene = sphjax.build_scene(sphjax.parse_config(raw))
+    assert scene.n_frames * scene.steps_per_frame >= 200
+    f = design.loss_fn(scene, structure="breakwater")
+    p0 = scene.initial_params()
+    names = ("center", "crest_height", "crest_width")
+    v0 = {k: p0["solids"]["breakwater"][k] for k in names}
+    loss = lambda v: f(design.with_variables(p0, "breakwater", v))
+    value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)
+    assert np.isfinite(float(value)) and float(value) > 0
+    lj = sphjax.jit(loss)
+    eps = 1e-6
     for k in names:
         fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
         ad = float(np.sum(grad[k]))
@@ -166,7 +200,7 @@ def test_truncated_horizon_gradient(tmp_path):
 
     def value_and_grad(truncate):
         f = design.loss_fn(scene, structure="breakwater", truncate=truncate)
-        return jax.jit(jax.value_and_grad(lambda v: f(design.with_variables(p0, "breakwater", v))))(v0)
+        return sphjax.jit(jax.value_and_grad(lambda v: f(design.with_variables(p0, "breakwater", v))))(v0)
 
     full, g_full = value_and_grad(None)
     same, g_same = value_and_grad(scene.n_frames)
@@ -193,7 +227,7 @@ def test_finite_difference_smoothing_in_a_study(tmp_path):
     f = design.loss_fn(study.scene, conf.loss.kind, structure="breakwater",
                       capacity_factor=study.scene.config.neighbours.capacity_factor * 1.3)
     p0 = design.project(study.scene, conf, study.scene.initial_params())
-    lj = jax.jit(lambda hh: f(design.with_variables(p0, "breakwater", {"crest_height": hh})))
+    lj = sphjax.jit(lambda hh: f(design.with_variables(p0, "breakwater", {"crest_height": hh})))
     eps = 0.05 * (0.08 - 0.02)
     fd = (float(lj(jnp.float32(h + eps))) - float(lj(jnp.float32(h - eps)))) / (2 * eps) / impulse0
     assert np.isfinite(g) and g == pytest.approx(fd, rel=2e-2, abs=1e-6)

@@ -101,6 +101,20 @@ def test_second_call_does_not_recompile(tiny_dam_break):
     assert frame._cache_size() == 1
 
 
+
+@pytest.mark.skipif(jax.default_backend() != "cpu", reason="CPU compiler option")
+def test_sphjax_jit_compiles_without_library_reduction_fusions(tiny_dam_break):
+    """``sphjax.jit`` (and ``Simulation.jit``) turn XLA:CPU's YNNPACK fusions off: they take
+    over the reductions and make the step ~2x slower (README, "What each effect costs").
+    A plain ``jax.jit`` of the same step uses them, so the check can fail."""
+    sim = build(tiny_dam_break)
+    params, state, nbrs = sim.init()
+    plain = jax.jit(sim.step_fn).lower(params, state, nbrs).compile().as_text()
+    ours = sphjax.jit(sim.step_fn).lower(params, state, nbrs).compile().as_text()
+    assert "__ynn_fusion" in plain
+    assert "__ynn_fusion" not in ours
+
+
 def _lowered_text(effects):
     scene = _scene(effects=effects)
     sim = build(scene)

@@ -61,7 +61,7 @@ def main(argv=None):
         # the draws are arguments, so new seeds do not recompile
         f = design.loss_fn(scene, "protected", structure="breakwater", capacity_factor=2.0)
         loss = lambda h, o: f.with_jitter(design.with_variables(p0, "breakwater", {"crest_height": h}), o)
-        grad = jax.jit(jax.grad(loss))
+        grad = sphjax.jit(jax.grad(loss))
         draw = lambda m, seed: jax.numpy.asarray(f.draw_offsets(m, args.sigma, seed), jax.numpy.float32)
 
         t0 = time.perf_counter()
@@ -74,7 +74,7 @@ def main(argv=None):
         t1 = time.perf_counter()
         ens += [float(grad(h0, draw(args.members, 101 + seed))) for seed in range(args.ensembles - 1)]
         t_ens = (time.perf_counter() - t1) / max(args.ensembles - 1, 1)
-        fsm = jax.jit(loss)
+        fsm = sphjax.jit(loss)
         o_fd = draw(args.members, 999)
         eps = args.fd_step * h0
         fd = (float(fsm(h0 + eps, o_fd)) - float(fsm(h0 - eps, o_fd))) / (2 * eps)

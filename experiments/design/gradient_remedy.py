@@ -66,7 +66,7 @@ def main(argv=None):
     draw = lambda seed: jnp.asarray(f.draw_offsets(1, args.sigma, seed)[0], jnp.float32)
 
     # one compiled forward call of `batch` single-member rollouts: (h (B,), offsets (B, N, D)) -> (B,)
-    batched = jax.jit(jax.vmap(lambda h, o: f.with_jitter(par(h), o[None])))
+    batched = sphjax.jit(jax.vmap(lambda h, o: f.with_jitter(par(h), o[None])))
     jobs = [(s, rel, sign) for rel in args.steps for s in range(args.draws) for sign in (+1, -1)]
     values, bad, status, t0, t_first = {}, {}, 0, time.perf_counter(), None
     for i in range(0, len(jobs), args.batch):
@@ -113,7 +113,7 @@ def main(argv=None):
 
     def reverse(truncate, n):
         g_fn = design.loss_fn(scene, "protected", structure="breakwater", capacity_factor=2.0, truncate=truncate)
-        grad = jax.jit(jax.grad(lambda h, o: g_fn.with_jitter(par(h), o[None])))
+        grad = sphjax.jit(jax.grad(lambda h, o: g_fn.with_jitter(par(h), o[None])))
         out, t = [], []
         for s in range(n):
             t1 = time.perf_counter()
