@@ -6,8 +6,8 @@
 # rules are enforced by penalty (projection in 3D clips bounds and scales to the budget only).
 # Variables are the mound's SDF parameters: centre [x, y] (m), crest height (m), half-length
 # (m) and plan angle (rad from the y axis).  At d/dx = 4 (~9k particles, ~1900 steps) one
-# iteration is one checkpointed forward + reverse rollout per ensemble member: expect
-# roughly ten minutes per member-iteration on 2 CPU cores (see the README).
+# iteration is one checkpointed forward + reverse rollout per ensemble member: 1,014 s
+# measured for one member-iteration on 2 CPU cores (see the README).
 scene: breakwater_bay_3d.yaml
 structure: breakwater
 variables:

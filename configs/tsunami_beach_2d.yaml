@@ -6,11 +6,12 @@
 # floor is 5 cm below the bed so that only the coast is a wall there.
 # The crest starts at x = 0.8 m, one half-length L = 4.59 d offshore of the toe (the NTHMP set-up:
 # X1 = d cot(beta) + L from the shoreline), with u = sqrt(g/d) eta; it reaches the shore at
-# t ~ 2.2 s and the maximum run-up at t ~ 3 s.  A sponge over the first 0.3 m absorbs the small
-# backward wave the initial condition sheds.  d/dx = 10 and c0 = 10 x 1.2 m/s (the largest speed,
-# in the run-up bore, is ~1.05 m/s) keep a run under a minute on one core; at this resolution the
-# run-up sheet thins below one particle early, so R/d comes out ~0.3 against ~0.5-0.6 measured
-# (experiments/validation/solitary_wave.py reports it against Synolakis' laws).
+# t ~ 2.2 s; at this resolution the tip stops climbing at t ~ 3.2 s, the end of the run (finer
+# runs climb until t ~ 3.9 s).  A sponge over the first 0.3 m absorbs the small backward wave the
+# initial condition sheds.  d/dx = 10 and c0 = 10 x 1.2 m/s (the largest speed, in the run-up
+# bore, is ~1.05 m/s) keep a run under a minute on one core; at this resolution the run-up sheet
+# thins below one particle early, so R/d comes out 0.20 against 0.55 from Synolakis' breaking
+# law (0.35 / 0.45 at d/dx = 20 / 30 run to 5 s: experiments/validation/solitary_wave.py --runup-only).
 name: tsunami_beach_2d
 dim: 2
 dtype: float32

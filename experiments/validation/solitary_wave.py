@@ -15,7 +15,8 @@ Run-up laws (Synolakis 1987, J. Fluid Mech. 185): non-breaking R/d = 2.831 sqrt(
 run-up series is in ../shared/refdata, so only the laws are compared.
 
 Usage:  python experiments/validation/solitary_wave.py [--resolutions 20 40] [--dt-factor C]
-                                                         [--no-runup | --runup-only]
+                                                         [--no-runup | --runup-only] [--runup-resolutions 10 20 30] [--runup-t-end 5]
+                                                         [--plot-only]
 """
 from __future__ import annotations
 
@@ -35,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"
 DEPTH, HEIGHT, LENGTH = 0.1, 0.01, 2.8          # solitary_wave_2d.yaml, m
 BEACH_DEPTH, BEACH_HEIGHT, COT_BETA = 0.1, 0.03, 19.85   # tsunami_beach_2d.yaml
+RUNUP_T_END = 5.0        # s: past the maximum run-up (the tip still climbs at the config's 3.2 s)
 
 
 def solitary_case(d_over_dx: int, dt_factor: float | None = None):
@@ -56,9 +58,16 @@ def solitary_case(d_over_dx: int, dt_factor: float | None = None):
             "error": result.error, "t": t, "xc": xc, "hc": hc}
 
 
-def runup_case():
-    """Run tsunami_beach_2d.yaml; return the tip series and the maximum run-up R/d."""
-    scene = sphjax.load_scene(ROOT / "configs" / "tsunami_beach_2d.yaml")
+def runup_case(d_over_dx: int = 10, t_end: float = RUNUP_T_END):
+    """Run tsunami_beach_2d.yaml at d/dx (the config's own is 10) to ``t_end`` (the config
+    stops at 3.2 s, while the tip is still climbing); return the tip series and the maximum
+    run-up R/d."""
+    overrides = [f"solver.t_end={t_end!r}"]
+    if d_over_dx != 10:
+        overrides.append(f"particles.spacing={BEACH_DEPTH / d_over_dx!r}")
+    scene = sphjax.load_scene(ROOT / "configs" / "tsunami_beach_2d.yaml", overrides)
+    print(f"run-up, d/dx = {d_over_dx}: {scene.n_particles} particles, "
+          f"{scene.n_frames * scene.steps_per_frame} steps", flush=True)
     t0 = time.perf_counter()
     result = sphjax.run(scene, progress=True)
     wall = time.perf_counter() - t0
@@ -66,8 +75,11 @@ def runup_case():
     ground = np.interp(tip[:, 0] + 0.5 * scene.spacing, [0.0, 1.3, 5.27], [0.0, 0.0, 0.2])   # the bundled beach
     tip[:, 1] = ground
     R = (ground - BEACH_DEPTH).max()
-    return {"t": result.frames["time"], "tip": tip, "R_over_d": R / BEACH_DEPTH, "wall": wall,
-            "particles": scene.n_particles, "error": result.error}
+    out = {"t": result.frames["time"], "tip": tip, "R_over_d": R / BEACH_DEPTH, "wall": wall,
+           "particles": scene.n_particles, "error": result.error or "", "d_over_dx": d_over_dx}
+    OUT.mkdir(parents=True, exist_ok=True)
+    np.savez(OUT / f"runup_d{d_over_dx}.npz", **out)       # --plot-only redraws from these
+    return out
 
 
 def plot(rows, runup):
@@ -98,9 +110,11 @@ def plot_solitary(plt, rows):
     plt.close(fig)
 
 
-def plot_runup(plt, runup):
+def plot_runup(plt, runups):
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(runup["t"], (runup["tip"][:, 1] - BEACH_DEPTH) / BEACH_DEPTH, label="SPH (landward tip)")
+    for runup in runups:
+        ax.plot(runup["t"], (runup["tip"][:, 1] - BEACH_DEPTH) / BEACH_DEPTH,
+                label=f"SPH (landward tip), d/dx = {runup['d_over_dx']}")
     ax.axhline(1.109 * (BEACH_HEIGHT / BEACH_DEPTH) ** 0.582, color="r", ls="--", label="Synolakis breaking law")
     ax.axhline(2.831 * math.sqrt(COT_BETA) * (BEACH_HEIGHT / BEACH_DEPTH) ** 1.25, color="g", ls=":",
                label="non-breaking law")
@@ -117,7 +131,18 @@ def main(argv=None):
     ap.add_argument("--dt-factor", type=float, default=None, help="C in dt = C h / (c0 + v_max)")
     ap.add_argument("--no-runup", action="store_true", help="skip the tsunami_beach_2d run-up run")
     ap.add_argument("--runup-only", action="store_true", help="only the tsunami_beach_2d run-up run")
+    ap.add_argument("--runup-resolutions", type=int, nargs="+", default=[10],
+                    help="d/dx values of the run-up runs (the config's own is 10)")
+    ap.add_argument("--runup-t-end", type=float, default=RUNUP_T_END, help="end time of the run-up runs, s")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="redraw the run-up figure from the runs saved in out/runup_d*.npz")
     args = ap.parse_args(argv)
+    if args.plot_only:
+        runs = [dict(np.load(f)) for f in sorted(OUT.glob("runup_d*.npz"), key=lambda f: int(f.stem[7:]))]
+        plot([], [{**r, "d_over_dx": int(r["d_over_dx"])} for r in runs])
+        for r in runs:
+            print(f"d/dx = {int(r['d_over_dx'])}: R/d = {float(r['R_over_d']):.3f}")
+        return
     rows = [] if args.runup_only else [solitary_case(n, args.dt_factor) for n in args.resolutions]
     print(f"\n{'d/dx':>5} {'particles':>9} {'travel/d':>8} {'c [m/s]':>8} {'c err':>7} {'amp change':>10} "
           f"{'wall [s]':>8}")
@@ -126,12 +151,15 @@ def main(argv=None):
               f"{r['amp']:>+10.2%} {r['wall']:>8.0f}" + (f"  STOPPED: {r['error']}" if r["error"] else ""))
     print(f"exact c = sqrt(g (d + H)) = {solitary_celerity(HEIGHT, DEPTH):.4f} m/s; criteria |c err| < 3 %, "
           "amplitude loss < 10 %")
-    runup = None if args.no_runup else runup_case()
+    runup = None if args.no_runup else [runup_case(n, args.runup_t_end) for n in args.runup_resolutions]
     if runup is not None:
         hd = BEACH_HEIGHT / BEACH_DEPTH
-        print(f"\nrun-up, tsunami_beach_2d (H/d = {hd:g}, 1:{COT_BETA}, d/dx = 10, {runup['particles']} particles, "
-              f"{runup['wall']:.0f} s): R/d = {runup['R_over_d']:.3f}; Synolakis breaking law "
-              f"{1.109 * hd ** 0.582:.3f}, non-breaking law {2.831 * math.sqrt(COT_BETA) * hd ** 1.25:.3f}")
+        print(f"\nrun-up, tsunami_beach_2d (H/d = {hd:g}, 1:{COT_BETA}); Synolakis breaking law "
+              f"R/d = {1.109 * hd ** 0.582:.3f}, non-breaking law {2.831 * math.sqrt(COT_BETA) * hd ** 1.25:.3f}")
+        print(f"{'d/dx':>5} {'particles':>9} {'R/d':>6} {'wall [s]':>8}")
+        for r in runup:
+            print(f"{r['d_over_dx']:>5} {r['particles']:>9} {r['R_over_d']:>6.3f} {r['wall']:>8.0f}"
+                  + (f"  STOPPED: {r['error']}" if r["error"] else ""))
     plot(rows, runup)
     print("wrote " + ", ".join(str(OUT / n) for n, ok in (("solitary_wave.png", rows), ("tsunami_runup.png", runup))
                                if ok))
