@@ -17,6 +17,6 @@ kernels: {default: wendland_c2}
 density: {method: continuity}
 effects: [gravity, pressure, viscosity.artificial, density_diffusion.molteni, walls]
 gravity: [0.0, -9.81]
-artificial_viscosity: {alpha: 0.02}
+artificial_viscosity: {alpha: 0.02, beta: 8.0}           # beta: the impacts' quadratic term
 density_diffusion: {delta: 0.1}
 solver: {t_end: 0.4, frame_interval: 0.01, dt_factor: 0.25}

@@ -289,7 +289,10 @@ class DensityConfig(_Model):
 
 
 class ArtificialViscosity(_Model):
+    """Monaghan's artificial viscosity: ``alpha`` the linear coefficient, ``beta`` the
+    quadratic one (impacts; see :class:`sphjax.effects.viscosity.ArtificialViscosity`)."""
     alpha: float = Field(0.02, ge=0)
+    beta: float = Field(0.0, ge=0)
 
 
 class DensityDiffusion(_Model):

@@ -73,7 +73,8 @@ class GhostTables:
     With F = W'(r)/r and eta^2 = EPS h^2, ``single[key]`` tabulates on ``grid`` (d in m)
     the sum over all ghosts of: ``W`` W [1/m^D]; ``Fs`` F s [1/m^(D+1)]; ``Fss`` F s^2
     and ``Ftt`` F t_1^2 [1/m^D]; ``Fss_eta`` F s^2/(r^2+eta^2) [1/m^(D+2)]; ``Fs_eta``
-    F s r^2/(r^2+eta^2) [1/m^(D+1)]; ``F_eta`` F r^2/(r^2+eta^2) [1/m^(D+2)].
+    F s r^2/(r^2+eta^2) [1/m^(D+1)]; ``F_eta`` F r^2/(r^2+eta^2) [1/m^(D+2)]; ``Fsss_eta2``
+    F s^3/(r^2+eta^2)^2 [1/m^(D+3)] (the quadratic artificial viscosity, not in ``ROW_KEYS``).
     ``corner[key]`` tabulates on grid x grid (d1, d2) the same sums over the ghosts
     beyond *both* planes of a box corner (s1, s2 the two normal offsets, summed along
     the edge in 3D; ``Ftt`` along the edge).
@@ -128,7 +129,8 @@ def _ghost_tables(name: str, dim: int, h: float, spacing: float, n_grid: int = 5
     w, f = wf(r2)
     single = {
         "W": w, "Fs": f * s, "Fss": f * s * s, "Ftt": f * t1**2, "Fss_eta": f * s * s / (r2 + eta2),
-        "Fs_eta": f * s * r2 / (r2 + eta2), "F_eta": f * r2 / (r2 + eta2)}
+        "Fs_eta": f * s * r2 / (r2 + eta2), "F_eta": f * r2 / (r2 + eta2),
+        "Fsss_eta2": f * s**3 / (r2 + eta2) ** 2}
     single = {key: v.sum(axis=(1, 2)) for key, v in single.items()}
 
     cgrid = np.linspace(0.0, R, n_corner)
@@ -212,17 +214,18 @@ class _Sums:
     """Ghost sums of one kernel at the current distances: ``row(key)`` (N, B), one entry
     per wall body, and ``corner(key, c)`` (N,) for box-corner pair c.  Linear (bilinear
     for corners) interpolation on the tables' uniform grids, all keys gathered at once,
-    so differentiable in the distances."""
+    so differentiable in the distances.  ``keys`` are the row keys gathered (default
+    ``ROW_KEYS``)."""
 
-    def __init__(self, tables, distance, corners):
-        self.tables, self.corners = tables, corners
+    def __init__(self, tables, distance, corners, keys=ROW_KEYS):
+        self.tables, self.corners, self.keys = tables, corners, keys
         self.d = distance                                     # (N, B)
         dt = distance.dtype
         n_grid = tables.grid.size
         u = jnp.clip(distance / float(tables.grid[1]), 0.0, n_grid - 1.0)
         i0 = jnp.minimum(jnp.floor(u).astype(jnp.int32), n_grid - 2)
         f = (u - i0)[..., None]
-        stack = jnp.asarray(np.stack([tables.single[k] for k in ROW_KEYS], axis=-1), dt)     # (G, K)
+        stack = jnp.asarray(np.stack([tables.single[k] for k in keys], axis=-1), dt)         # (G, K)
         rows = (1.0 - f) * stack[i0] + f * stack[i0 + 1]                                    # (N, B, K)
         self._corners = None
         if corners:
@@ -248,7 +251,7 @@ class _Sums:
         self._rows = rows
 
     def row(self, key):
-        return self._rows[..., ROW_KEYS.index(key)]
+        return self._rows[..., self.keys.index(key)]
 
     def corner(self, key, c):
         return self._corners[:, c, CORNER_KEYS.index(key)]
@@ -312,6 +315,18 @@ def _gain_lists(scene, fields, n, sums):
     form lets a particle where the wall meets the free surface see ghosts truncated like
     its fluid neighbours.  K vanishes away from walls.
 
+    Box corners: the ghosts beyond both planes are the doubly mirrored fluid, whose
+    pressure follows the Neumann condition dP/dn = rho g.n across both planes, so they
+    carry no share of the fluid's tangential-gradient estimate along either normal (only
+    along a 3D edge, tangential to both).  Each plane's row sums do extrapolate the
+    estimate into that quadrant (plane 1's ghosts there along n2, plane 2's along n1), so
+    their quadrant parts, sum over the quadrant of F (t t - s n t) for each plane, are
+    removed from T and the edge part kept once (and the quadrant's hydrostatic term needs
+    no correction).  At an impact in a corner the estimate is dominated by the impact and
+    by the thin film's missing neighbours, not by a pressure gradient; extrapolated beyond
+    the other wall it pushed the film's particles into the corner and up the wall with work
+    that no continuity term pays for (issue 5, the violent impact).
+
     ``n`` (N, B, D) are the walls' normals and ``sums`` the pressure kernel's
     :class:`_Sums` at their distances, shared with the other wall terms (computed once:
     XLA does not always merge a second evaluation of the SDF and the table lookups).
@@ -334,7 +349,12 @@ def _gain_lists(scene, fields, n, sums):
                 qtt = fe * (eye(i, j) - n1[i] * n1[j] - n2[i] * n2[j])
                 ghost[i][j] = ghost[i][j] - (f11 * n1[i] * n1[j] + f12 * (n1[i] * n2[j] + n2[i] * n1[j])
                                              + f22 * n2[i] * n2[j] + qtt)
-                tang[i][j] = tang[i][j] - qtt
+                # the quadrant's share of both planes' tangential sums, sum F (t t - s n t):
+                # plane b1's ghosts there sit at t = -s2 n2 (+ edge), so f22 n2 n2 + f12 n1 n2,
+                # plane b2's give f11 n1 n1 + f12 n2 n1, and each the edge part qtt, which the
+                # doubly mirrored quadrant keeps once (see the docstring)
+                tang[i][j] = tang[i][j] - (f11 * n1[i] * n1[j] + f12 * (n1[i] * n2[j] + n2[i] * n1[j])
+                                           + f22 * n2[i] * n2[j] + qtt)
     vol = fields["mass"] / fields["density"]
     fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
     inv = _inverse_small(fluid)
@@ -377,6 +397,7 @@ class Walls(Effect):
       pressure     a += -(2 m P/rho^2) Fs n + (m/rho) (g.n) Fss n + K (A + const)
       continuity   drho/dt += 2 m (v.n) Fs
       artificial   a += (2 alpha c0 h m/rho) min(v.n, 0) Fss_eta n
+                   - (4 beta h^2 m/rho) min(v.n, 0)^2 Fsss_eta2 n   (quadratic term, beta > 0)
       laminar      a += (4 nu m/rho) F_eta (v.n) n  (free slip) or (4 nu m/rho) F_eta v
       Molteni      drho/dt += 2 delta h c0 m rho0 (g.n) Fs_eta / (rho c0^2)
     For a moving wall (the wavemaker's piston, velocity U) the ghosts mirror the velocity
@@ -448,7 +469,11 @@ class Walls(Effect):
         # particles still feel the full wall)
         m = jnp.asarray(scene.mass, rho.dtype)
         corners = corner_pairs(scene)
-        sums = _Sums(ghost_tables(scene, "pressure"), d, corners)
+        beta = scene.config.artificial_viscosity.beta if scene.has("viscosity.artificial") else 0.0
+        # the quadratic viscosity's key rides in the same table gather (a second gather costs
+        # more than the term itself)
+        keys = ROW_KEYS + ("Fsss_eta2",) if beta > 0.0 else ROW_KEYS
+        sums = _Sums(ghost_tables(scene, "pressure"), d, corners, keys=keys)
         nb = _components(n)
         g = params["gravity"]
         vk = [v[:, k] for k in range(dim)]
@@ -473,12 +498,13 @@ class Walls(Effect):
             const_mag = [c_p * fs[:, b] for b in range(n_body)]
             hydro_mag = [c_g * gn[b] * fss[:, b] for b in range(n_body)]
             for c, (b1, b2) in enumerate(corners):
-                g1, g2 = gn[b1], gn[b2]
                 q = lambda key: sums.corner(key, c)
+                # the quadrant's P_i is counted by both planes, so once too many; its
+                # hydrostatic parts, -rho (g.n1) s1 from plane b1 and -rho (g.n2) s2 from b2,
+                # are each counted once, which is the doubly mirrored ghosts' pressure
+                # (no correction; the tangential-gradient share is removed in _gain_lists)
                 const_mag[b1] = const_mag[b1] - c_p * q("Fs1")
                 const_mag[b2] = const_mag[b2] - c_p * q("Fs2")
-                hydro_mag[b1] = hydro_mag[b1] - c_g * (g1 * q("Fs1s1") + g2 * q("Fs1s2"))
-                hydro_mag[b2] = hydro_mag[b2] - c_g * (g1 * q("Fs1s2") + g2 * q("Fs2s2"))
             # the tangential gain (see ``after_pairs``) acts on the fluid's symmetric pressure
             # acceleration plus these constant terms, which cancel its wall-normal part
             gain = _gain_lists(scene, fields, n, sums)
@@ -496,6 +522,15 @@ class Walls(Effect):
             coef, fe = 2.0 * alpha * c0 * h * m / rho, sums.row("Fss_eta")
             for b in range(n_body):
                 add_along_normal(b, coef * jnp.minimum(vn[b], 0.0) * fe[:, b])
+            if beta > 0.0:
+                # the quadratic term of the pair (see ArtificialViscosity) summed over the
+                # ghosts: mu_g = 2 h (v.n) s / (r^2 + eta^2) for the mirrored velocity.  Like
+                # the linear term it has no box-corner correction (the quadrant beyond both
+                # planes is counted by both walls, i.e. twice)
+                quad = sums.row("Fsss_eta2")
+                coef_q = -4.0 * beta * h * h * m / rho
+                for b in range(n_body):
+                    add_along_normal(b, coef_q * jnp.minimum(vn[b], 0.0) ** 2 * quad[:, b])
         if scene.has("viscosity.laminar"):
             vs = _Sums(ghost_tables(scene, "viscosity"), d, corners)
             nu4 = 4.0 * scene.config.material.viscosity * m / rho
