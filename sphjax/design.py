@@ -69,13 +69,18 @@ class Zone(_Model):
 
 class Constraints(_Model):
     """``method``: ``projection`` (bounds clipped, budget met by scaling the structure's
-    size variables, 2D keep-out/wet rules met by moving it) or ``penalty``
+    size variables, 2D keep-out/wet rules met by moving it; with ``slide`` the gradient
+    is also projected onto the budget while it binds) or ``penalty``
     (``penalty_weight`` x squared violation, relative to the budget or the zone size)."""
     method: Literal["projection", "penalty"] = "projection"
     penalty_weight: float = Field(100.0, gt=0)
     budget: Optional[float] = Field(None, gt=0, description="largest section area (2D, m^2) or volume (3D, m^3)")
     keep_out: list[Zone] = []
     in_water: bool = True
+    slide: bool = Field(False, description="projection: while the budget binds, drop the gradient's component "
+                                           "that would spend more material (in the optimiser's coordinates), so "
+                                           "the optimiser trades one size for another along the budget instead "
+                                           "of pushing into it and being scaled back")
 
 
 class OptimizerConfig(_Model):
@@ -83,6 +88,10 @@ class OptimizerConfig(_Model):
     learning_rate: float = Field(0.01, gt=0)
     options: dict = {}
     clip: Optional[float] = Field(None, gt=0, description="clip updates by this global gradient norm")
+    normalise: bool = Field(False, description="optimise in coordinates scaled to each variable's bound range, "
+                                               "u = (v - lower) / (upper - lower), so that one learning rate "
+                                               "suits variables of different units (a step of learning_rate "
+                                               "is that fraction of the range for Adam)")
 
 
 class Smoothing(_Model):
@@ -192,10 +201,17 @@ def open_water_scene(scene: Scene, structure: str) -> Scene:
 
 
 def displaced_mass(scene, params, structure, position, mass):
-    """Particle masses with the fluid inside the structure removed: m s(d / (dx/2)),
-    s a smooth step from 0 at the surface (and inside) to 1 half a spacing out."""
+    """Particle masses with the fluid the structure displaces removed: m s(t), s the
+    smooth step 3t^2 - 2t^3 of t = (d - dx/4) / (dx/2) clipped to [0, 1], d the distance to
+    the structure.  The step is centred on the filling rule of a scene built with the
+    structure in place (particles closer than dx/2 to a solid are not placed), so it
+    tends to that fill as its width goes to zero: no massive particle starts closer than
+    dx/4 to the structure.  (A step from 0 at the surface to 1 at dx/2 let nearly full
+    particles start 0.46 dx from a mound's foot, in its corner with the floor, where the
+    walls flung them out within ten steps: 13 of 144 random designs of the equal-budget
+    experiment blew up.)"""
     d = _structure_sdf(scene, params, structure, position)
-    t = jnp.clip(d / (0.5 * scene.spacing), 0.0, 1.0)
+    t = jnp.clip((d - 0.25 * scene.spacing) / (0.5 * scene.spacing), 0.0, 1.0)
     return mass * t * t * (3.0 - 2.0 * t)
 
 
@@ -298,9 +314,17 @@ def constraint_values(study_or_scene, conf: DesignConfig, params):
 
 
 def with_variables(params, structure, variables: dict):
-    """params with the structure's design variables replaced."""
+    """params with the structure's design variables replaced.  Values may be arrays,
+    numbers or lists (e.g. read back from design.nc, where a scalar is a 1-vector): each
+    is reshaped to its parameter's shape and given its dtype."""
     solids = dict(params["solids"])
-    solids[structure] = {**solids[structure], **variables}
+    own = solids[structure]
+    new = {}
+    for k, v in variables.items():
+        ref = own[k]
+        v = jnp.asarray(v, ref.dtype)
+        new[k] = v.reshape(jnp.shape(ref)) if v.shape != jnp.shape(ref) else v
+    solids[structure] = {**own, **new}
     return {**params, "solids": solids}
 
 
@@ -512,6 +536,27 @@ def make_optimizer(conf: OptimizerConfig):
     return opt
 
 
+def _bound_scales(conf, vars_):
+    """Each variable's lower bound and bound range (1 where the range is empty), shaped
+    and typed like the variable: the map to the optimiser's normalised coordinates."""
+    lowers, ranges = {}, {}
+    for k, b in conf.variables.items():
+        shape, dtype = np.shape(vars_[k]), vars_[k].dtype
+        span = np.broadcast_to(np.asarray(b.upper, float) - np.asarray(b.lower, float), shape)
+        lowers[k] = jnp.asarray(np.broadcast_to(b.lower, shape), dtype)
+        ranges[k] = jnp.asarray(np.where(span > 0, span, 1.0), dtype)
+    return lowers, ranges
+
+
+def _slide_along(g, n):
+    """``g`` with its component along ``n`` removed when a descent step (along -g) would
+    increase the constrained quantity (n . g < 0); else ``g`` unchanged."""
+    dot = sum(jnp.vdot(a, b) for a, b in zip(jax.tree.leaves(g), jax.tree.leaves(n)))
+    nn = sum(jnp.vdot(b, b) for b in jax.tree.leaves(n))
+    c = jnp.where((dot < 0) & (nn > 0), dot / jnp.where(nn > 0, nn, 1.0), 0.0)
+    return jax.tree.map(lambda a, b: a - c * b, g, n)
+
+
 def _vars_of(params, conf):
     return {k: params["solids"][conf.structure][k] for k in conf.variables}
 
@@ -552,9 +597,11 @@ def design_dataset(history: list[dict], conf: DesignConfig):
 
 
 def run_study(study: Study, out: Path, resume: bool = False, progress: bool = True, iterations: int | None = None,
-              log=print) -> dict:
+              log=print, capacity_factor: float | None = None) -> dict:
     """Run (or resume) a design study into ``out``: design.nc, best_design.yaml,
-    state.npz (for --resume), impulse_comparison.png.  Returns a summary dict."""
+    state.npz (for --resume), impulse_comparison.png.  Returns a summary dict.
+    ``capacity_factor``: the neighbour buffers' first head-room (default 1.3 x the
+    scene's); an overflow re-allocates them 1.5x larger and repeats the evaluation."""
     import optax
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -562,7 +609,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     name = conf.structure
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cap = [scene.config.neighbours.capacity_factor * 1.3]
+    cap = [capacity_factor or scene.config.neighbours.capacity_factor * 1.3]
 
     sm = conf.smoothing
 
@@ -579,6 +626,11 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         params0 = project(scene, conf, params0)
     vars_ = _vars_of(params0, conf)
     opt_state = opt.init(vars_)
+    lowers, ranges = _bound_scales(conf, vars_)
+    scales = ranges if conf.optimizer.normalise else jax.tree.map(jnp.ones_like, ranges)
+    slide = conf.constraints.method == "projection" and conf.constraints.budget is not None \
+        and conf.constraints.slide and scene.walls
+    material_grad = jax.jit(jax.grad(lambda v: material(scene, with_variables(params0, name, v), name)))
     state_file = out / "state.npz"
     if resume:
         if not state_file.is_file():
@@ -626,9 +678,12 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         return (part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat)), grad
 
     def make_grad_fn():
+        # a fresh closure each time: jax caches traces by function, and the trace holds
+        # the neighbour buffers of the loss it was made with (after grow(), a re-jit of
+        # the same function would silently reuse the old, too small buffers)
         if sm.gradient == "finite_difference":
-            return sim_jit(smoothed_value_and_grad)
-        return sim_jit(jax.value_and_grad(objective, has_aux=True))
+            return sim_jit(lambda v, ref: smoothed_value_and_grad(v, ref))
+        return sim_jit(jax.value_and_grad(lambda v, ref: objective(v, ref), has_aux=True))
 
     grad_fn = make_grad_fn()
 
@@ -646,7 +701,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         t0 = time.perf_counter()
         while True:
             imp0, st0 = sim_jit(f)(params0)
-            if int(st0) & Status.NEIGHBOUR_OVERFLOW:
+            if int(st0) == Status.NEIGHBOUR_OVERFLOW:       # an overflow alone (a blow-up sets more bits)
                 grow()
                 continue
             break
@@ -666,7 +721,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
                 (loss, aux), grad = grad_fn(vars_, ref)
                 imp, status, p_imp, p_mat, p_pen, mat = aux
                 jax.block_until_ready(grad)
-                if int(status) & Status.NEIGHBOUR_OVERFLOW:
+                if int(status) == Status.NEIGHBOUR_OVERFLOW:
                     grow()
                     continue
                 break
@@ -685,8 +740,13 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
                 _save(out, history, conf, vars_, opt_state)
                 raise RuntimeError(f"iteration {it}: the rollout went bad ({Status.describe(int(status))}, "
                                    f"|g| = {gnorm:g}); design.nc keeps the iterations up to it")
-            updates, opt_state = opt.update(grad, opt_state, vars_)
-            new = optax.apply_updates(vars_, updates)
+            # the optimiser's coordinates: u = (v - lower) / range with optimizer.normalise, else v
+            g_opt = jax.tree.map(jnp.multiply, grad, scales)
+            if slide and cons.get("budget", -np.inf) >= -1e-3 * conf.constraints.budget:
+                g_opt = _slide_along(g_opt, jax.tree.map(jnp.multiply, material_grad(vars_), scales))
+            u = jax.tree.map(lambda v, lo, r: (v - lo) / r, vars_, lowers, ranges) if conf.optimizer.normalise else vars_
+            upd, opt_state = opt.update(g_opt, opt_state, u)
+            new = optax.apply_updates(vars_, jax.tree.map(jnp.multiply, upd, scales))
             if conf.constraints.method == "projection":
                 new = _vars_of(project(scene, conf, with_variables(params0, name, new)), conf)
             else:   # bounds are always enforced by clipping

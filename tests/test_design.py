@@ -233,3 +233,49 @@ def test_finite_difference_smoothing_in_a_study(tmp_path):
     assert np.isfinite(g) and g == pytest.approx(fd, rel=2e-2, abs=1e-6)
     with pytest.raises(sphjax.config.ConfigError, match="truncate"):
         design.load_study(_study(tmp_path, smoothing={"gradient": "finite_difference", "truncate": 2}))
+
+
+def test_normalised_optimiser_steps_scale_with_each_bound_range(tmp_path):
+    """optimizer.normalise: Adam runs in u = (v - lower) / range, so its first step moves
+    every variable by learning_rate x that variable's own bound range, against the sign
+    of its gradient (plain Adam moves each by learning_rate, in its own units)."""
+    lr = 0.02
+    path = _study(tmp_path, optimizer={"name": "adam", "learning_rate": lr, "normalise": True},
+                  constraints={"method": "projection", "budget": 1.0}, iterations=1)
+    design.run_study(design.load_study(path), tmp_path / "run", progress=False, log=lambda *a: None)
+    saved = np.load(tmp_path / "run" / "state.npz")
+    with xr.open_dataset(tmp_path / "run" / "design.nc") as ds:
+        for k, r in {"center": 0.45 - 0.3, "crest_height": 0.08 - 0.02}.items():
+            v0, g0 = float(ds[f"param_{k}"].values.ravel()[0]), float(ds[f"grad_{k}"].values.ravel()[0])
+            assert abs(g0) > 0
+            step = float(np.ravel(saved[f"var_{k}"])[0]) - v0
+            assert step == pytest.approx(-lr * r * np.sign(g0), rel=1e-3), k
+
+
+def test_slide_along_removes_only_the_component_that_spends_more():
+    g = {"a": jnp.array([1.0]), "b": jnp.array(-2.0)}
+    n = {"a": jnp.array([1.0]), "b": jnp.array(1.0)}          # descent along -g would raise n . v
+    s = design._slide_along(g, n)
+    assert float(s["a"][0]) == pytest.approx(1.5) and float(s["b"]) == pytest.approx(-1.5)
+    assert float(s["a"][0] * n["a"][0] + s["b"] * n["b"]) == pytest.approx(0.0, abs=1e-7)
+    same = design._slide_along({"a": jnp.array([1.0]), "b": jnp.array(0.5)}, n)   # descent spends less
+    assert float(same["a"][0]) == 1.0 and float(same["b"]) == 0.5
+
+
+def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path):
+    """A study whose neighbour buffers are far too small re-allocates them and records the
+    same iteration as one allocated large enough from the start (the re-jitted gradient
+    must use the new buffers, not a cached trace holding the old ones)."""
+    path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
+    results = {}
+    for tag, factor in (("small", 0.05), ("ok", None)):
+        logs = []
+        design.run_study(design.load_study(path), tmp_path / tag, progress=False, log=logs.append,
+                         capacity_factor=factor)
+        with xr.open_dataset(tmp_path / tag / "design.nc") as ds:
+            results[tag] = (float(ds["loss"][0]), float(ds["grad_crest_height"].values.ravel()[0]),
+                            int(ds["status"][0]), logs)
+    (loss_small, g_small, status_small, logs), (loss_ok, g_ok, _, _) = results["small"], results["ok"]
+    assert sum("re-allocating" in line for line in logs) >= 2        # the first rollout and the gradient
+    assert status_small == 0
+    assert loss_small == pytest.approx(loss_ok, rel=1e-5) and g_small == pytest.approx(g_ok, rel=1e-4, abs=1e-7)

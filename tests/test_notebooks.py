@@ -85,3 +85,31 @@ CONFIG = Path({str(ROOT / "configs" / "tsunami_beach_2d.yaml")!r})
     assert ns["dry_beach_impulse"] > 0
     print(f"total shore impulse {ns['total_shore_impulse']:.4g} N s/m, on the dry beach "
           f"{ns['dry_beach_impulse']:.4g} N s/m")
+
+
+@pytest.mark.slow
+def test_breakwater_design_notebook(tmp_path, monkeypatch):
+    """Two iterations of the run-up design study with one ensemble member (plain rollouts,
+    so the study's loss and the notebook's impulse map come from the same rollout)."""
+    monkeypatch.chdir(tmp_path)
+    ns = run_notebook(NOTEBOOKS / "02_breakwater_design.ipynb", f"""
+from pathlib import Path
+DESIGN = Path({str(ROOT / "configs" / "breakwater_design_runup_2d.yaml")!r})
+ITERATIONS = 2
+OVERRIDES = ["smoothing.members=1"]
+OUT = Path("design")
+""")
+    ds = ns["ds"]
+    budget = ns["conf"].constraints.budget
+    assert ds.sizes["iteration"] == 2 and (tmp_path / "design" / "best_design.yaml").is_file()
+    # every design holds the material budget, and the start is on it (equal budget)
+    assert float(ds.material.max()) <= budget * (1 + 1e-5)
+    assert float(ds.material[0]) == pytest.approx(budget, rel=1e-3)
+    # physics: a taller crest shields the beach (the slope of the loss in crest height is
+    # negative: -5 to -12 in every iteration of the 16-iteration experiment)
+    assert np.all(ds.grad_crest_height.values < 0)
+    # the run-up reaches the dry beach, and the impulse map sums to the loss of the study
+    protected = ns["protected"]
+    assert protected["start"] > 1.0
+    assert protected["start"] == pytest.approx(float(ds.impulse[0]), rel=1e-3)
+    assert ns["summary"]["best_impulse"] <= float(ds.impulse[0])
