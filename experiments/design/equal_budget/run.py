@@ -74,6 +74,19 @@ def evaluate(fn, designs, batch, log=print, label=""):
     return losses, statuses
 
 
+def evaluate_regrowing(make_fn, designs, batch, capacity_factor, label=""):
+    """:func:`evaluate` with ``make_fn(capacity_factor)``, re-allocating the neighbour
+    buffers 1.5x larger while any design's status is a neighbour overflow alone (a blown-up
+    rollout sets more bits and is returned as it is)."""
+    cap = capacity_factor
+    while True:
+        losses, statuses = evaluate(make_fn(cap), designs, batch, label=label)
+        if not any(s == Status.NEIGHBOUR_OVERFLOW for s in statuses) or cap > 8.0:
+            return losses, statuses, cap
+        cap *= 1.5
+        print(f"{label} neighbour list overflowed: re-allocating with capacity factor {cap:.2f}")
+
+
 def expected_best_of(losses, k):
     """E[min of k draws without replacement] from the sample ``losses`` (exact order statistics)."""
     s = np.sort(np.asarray(losses, float))          # failed designs are +inf: they never win
@@ -180,10 +193,10 @@ def main(argv=None):
             p = design.project(scene, conf, with_design(params0, conf.structure, v))
             designs.append(p)
             vars_list.append({k: np.asarray(p["solids"][conf.structure][k]).tolist() for k in conf.variables})
-        fn = batched_loss(scene, conf, m, conf.smoothing.sigma, conf.smoothing.seed,
-                          capacity_factor=scene.config.neighbours.capacity_factor * 1.3)
         t0 = time.perf_counter()
-        losses, statuses = evaluate(fn, designs, per_it // m, label="random search:")
+        losses, statuses, _ = evaluate_regrowing(
+            lambda cap: batched_loss(scene, conf, m, conf.smoothing.sigma, conf.smoothing.seed, capacity_factor=cap),
+            designs, per_it // m, scene.config.neighbours.capacity_factor * 1.3, label="random search:")
         rnd = {"n": n_random, "seed": args.seed, "wall_s": time.perf_counter() - t0,
                "impulse": losses, "loss": [x / imp0 for x in losses], "status": statuses, "params": vars_list,
                "material": [material_of(study, v) for v in vars_list]}
@@ -196,7 +209,8 @@ def main(argv=None):
     cands = {"start": g_params[0], "gradient_best": g_params[g_best], "random_best": rnd["params"][r_best],
              "no_breakwater": {**g_params[0], "crest_height": 0.0, "crest_width": 0.0}}
     cfile = out / "confirm.json"
-    if cfile.is_file() and not args.force and json.loads(cfile.read_text()).get("designs") == cands:
+    if cfile.is_file() and not args.force and json.loads(cfile.read_text()).get("designs") == cands \
+            and not any(json.loads(cfile.read_text())["status"].values()):
         conf_res = json.loads(cfile.read_text())
         print(f"confirm: reusing {cfile}")
     else:
@@ -204,12 +218,13 @@ def main(argv=None):
                                  conf.set + [f"particles.spacing={args.confirm_spacing}"])
         p_fine = fine.initial_params()
         designs = [with_design(p_fine, conf.structure, v) for v in cands.values()]
-        fn = batched_loss(fine, conf, m, conf.smoothing.sigma, args.confirm_seed)
         t0 = time.perf_counter()
-        losses, statuses = evaluate(fn, designs, len(designs), label="confirmation:")
+        losses, statuses, cap = evaluate_regrowing(
+            lambda c: batched_loss(fine, conf, m, conf.smoothing.sigma, args.confirm_seed, capacity_factor=c),
+            designs, len(designs), fine.config.neighbours.capacity_factor * 1.3, label="confirmation:")
         conf_res = {"designs": cands, "spacing": args.confirm_spacing, "seed": args.confirm_seed,
                     "particles": int(fine.n_particles), "steps": int(fine.n_frames * fine.steps_per_frame),
-                    "wall_s": time.perf_counter() - t0,
+                    "wall_s": time.perf_counter() - t0, "capacity_factor": cap,
                     "impulse": dict(zip(cands, losses)), "status": dict(zip(cands, statuses))}
         cfile.write_text(json.dumps(conf_res, indent=1))
     ci = conf_res["impulse"]
