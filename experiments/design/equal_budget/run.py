@@ -96,23 +96,15 @@ def expected_best_of(losses, k):
         s[n - k]) else float("inf")
 
 
-def with_design(params, structure, vars_):
-    """``params`` with the structure's variables set from plain lists/numbers, each
-    reshaped to the parameter's own shape (design.nc stores scalars as 1-vectors)."""
-    own = params["solids"][structure]
-    return design.with_variables(params, structure, {
-        k: jnp.asarray(np.reshape(np.asarray(v, float), np.shape(own[k])), own[k].dtype) for k, v in vars_.items()})
-
-
 def section(study, vars_):
-    p = with_design(study.scene.initial_params(), study.config.structure, vars_)
+    p = design.with_variables(study.scene.initial_params(), study.config.structure, vars_)
     q = p["solids"][study.config.structure]
     return np.asarray(sphjax.geometry.sdf.mound_section(q["center"][0], q["base"], q["crest_height"],
                                                         q["crest_width"], q["slope"]))
 
 
 def material_of(study, vars_):
-    p = with_design(study.scene.initial_params(), study.config.structure, vars_)
+    p = design.with_variables(study.scene.initial_params(), study.config.structure, vars_)
     return float(design.material(study.scene, p, study.config.structure))
 
 
@@ -190,7 +182,7 @@ def main(argv=None):
                 lo = np.broadcast_to(np.asarray(b.lower, float), shape)
                 hi = np.broadcast_to(np.asarray(b.upper, float), shape)
                 v[k] = lo + rng.uniform(size=shape) * (hi - lo)
-            p = design.project(scene, conf, with_design(params0, conf.structure, v))
+            p = design.project(scene, conf, design.with_variables(params0, conf.structure, v))
             designs.append(p)
             vars_list.append({k: np.asarray(p["solids"][conf.structure][k]).tolist() for k in conf.variables})
         t0 = time.perf_counter()
@@ -217,7 +209,7 @@ def main(argv=None):
         fine = sphjax.load_scene(str((study.path.parent / conf.scene).resolve()),
                                  conf.set + [f"particles.spacing={args.confirm_spacing}"])
         p_fine = fine.initial_params()
-        designs = [with_design(p_fine, conf.structure, v) for v in cands.values()]
+        designs = [design.with_variables(p_fine, conf.structure, v) for v in cands.values()]
         t0 = time.perf_counter()
         losses, statuses, cap = evaluate_regrowing(
             lambda c: batched_loss(fine, conf, m, conf.smoothing.sigma, args.confirm_seed, capacity_factor=c),
