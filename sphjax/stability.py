@@ -312,9 +312,18 @@ def box_corner_3d(a_dx: float = 6.0, tau_end: float = 6.0, frames: int = 60) -> 
 JET_SPEED = 20.0             # m/s
 
 
-def jet(spacing: float = 0.004, t_end: float = 0.03, dt_fraction: float = 0.9, frames: int = 30) -> Scene:
+JET_SPEED_BOUND = 5.0 * JET_SPEED   # m/s: the jet case's speed criterion (see tests/stability/test_jet.py)
+
+
+def jet(spacing: float = 0.004, t_end: float = 0.03, dt_fraction: float = 0.9, frames: int = 30,
+        beta: float = 8.0) -> Scene:
     """A water block 0.1 x 0.04 m fired at 20 m/s onto the right wall of a 0.3 x 0.2 m tank
-    (gravity on), with a fixed dt = dt_fraction x the scene's stability limit ``dt_limit``."""
+    (gravity on), with a fixed dt = dt_fraction x the scene's stability limit ``dt_limit``.
+
+    ``beta`` is Monaghan's quadratic artificial-viscosity coefficient, the same 8 as
+    configs/dam_break_2d.yaml: without it (beta = 0) the water hammer of the impact is stored
+    elastically and handed on to the corner jets' leading particles, and at dx = 1 mm one of
+    them reached 214 m/s (the CFL design limit) at t = 14.8 ms."""
     raw = {
         "name": "jet", "dim": 2, "dtype": "float32",
         "domain": {"lower": [0.0, 0.0], "upper": [0.3, 0.2]},
@@ -324,6 +333,7 @@ def jet(spacing: float = 0.004, t_end: float = 0.03, dt_fraction: float = 0.9, f
         "kernels": {"default": "wendland_c2"},
         "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
         "gravity": [0.0, -G],
+        "artificial_viscosity": {"alpha": 0.02, "beta": beta},
         "solver": {"t_end": t_end, "frame_interval": t_end / frames},
     }
     probe = build_scene(parse_config(raw))

@@ -66,6 +66,7 @@ def criteria(case: str, m: dict) -> dict:
         out["min wall distance / dx"] = (float(m["min_wall_distance"]) / dx, 0.0)
     elif case == "jet":
         out["dt / dt_limit"] = (float(m["dt"]) / float(m["dt_limit"]), 0.9)
+        out["max speed, m/s"] = (float(m["max_speed"].max()), st.JET_SPEED_BOUND)
     return out
 
 

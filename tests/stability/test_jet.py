@@ -14,9 +14,18 @@ Criteria, on every frame:
   * integrity: status mask clean (it includes the CFL check), no NaN, nothing outside the
     tank, masses bit-identical, particle count constant;
   * energy: kinetic + potential never exceeds E(0) by more than 1 % (E(0) is almost all
-    kinetic, 800 J/m).  No separate speed bound: the corners of a flat-faced block striking
-    a wall throw thin jets much faster than the impact (singular in incompressible theory);
-    the status mask's CFL check still stops any particle above ~14 x 20 m/s.
+    kinetic, 800 J/m);
+  * speed: no particle faster than 5 x the jet, 100 m/s.  The corners of a flat-faced block
+    striking a wall throw thin jets faster than the impact (singular in incompressible
+    theory, so the peak grows as dx falls: 52.6 / 68.3 / 82.9 m/s at dx = 4 / 2 / 1 mm,
+    2026-12-17); the bound is half the CFL design speed, at which the status mask's check
+    stops a run.
+
+The scene has Monaghan's quadratic viscosity, beta = 8 (as configs/dam_break_2d.yaml).
+Without it the case failed at full size: the impact's water hammer is stored elastically
+and handed on to the corner jets' leading particles, and one reached 214 m/s (the CFL check
+stopped the run at t = 14.8 ms); at dx = 4 mm it was marginal.  With beta = 4, 8 and 16 the
+full size runs clean (peak 76.1, 82.9, 71.7 m/s).
 """
 from __future__ import annotations
 
@@ -36,10 +45,6 @@ def jet(tmp_path_factory, worker_id):
     return shared("jet", compute, tmp_path_factory, worker_id)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "marginal with the no-tension clamp: it passed in two runs, then (after a round-off-level "
-    "change to the wall inverse) stopped at step 3256 (t = 27.7 ms) with 'CFL condition violated'; "
-    "corner jets reach ~70 m/s = 3.5 v0 against the design limit. Not fixed: see the issue-5 note."))
 def test_jet_at_0p9_cfl(jet):
     m = jet
     e = m["kinetic"] + m["potential"]
@@ -49,3 +54,4 @@ def test_jet_at_0p9_cfl(jet):
     assert float(m["dt"]) == pytest.approx(0.9 * float(m["dt_limit"]), rel=1e-9)
     st.assert_integrity(m, float(m["spacing"]))
     assert rise <= 0.01, f"E rose {rise:.2%} above E(0)"
+    assert float(m["max_speed"].max()) <= st.JET_SPEED_BOUND
