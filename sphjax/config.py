@@ -315,7 +315,16 @@ class Damping(_Model):
 
 
 class Walls(_Model):
+    """``no_slip``: ghosts mirror the whole velocity (default free slip: the normal part).
+    ``stagnation_continuity``: with continuity density, the walls' continuity term gives
+    the ghosts the fluid's velocity field extrapolated with a limited wall-normal strain
+    rate where a particle approaches a wall in a stagnation flow
+    (:func:`sphjax.effects.walls._extrapolated_ghost_rate`).  It removes a first-layer
+    pressure excess in impacts (the Buchner particle probe's plateau 0.75 -> 0.52-0.55 for
+    0.54) that the wall load, and so the impulse record, does not have; it costs one more
+    pair sum, about a third of the 2D dam break's step (README, effect costs)."""
     no_slip: bool = False
+    stagnation_continuity: bool = False
 
 
 class Protected(_Model):

@@ -434,7 +434,7 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
     return f
 
 
-def central_difference_fn(fun, step: dict, lower: dict, upper: dict):
+def central_difference_fn(fun, step: dict, lower: dict, upper: dict, valid=None):
     """Central differences of ``fun`` along every component of its argument, all the
     2 P + 1 points (the centre, then +step and -step along each of the P components)
     in one vmapped call.
@@ -445,6 +445,11 @@ def central_difference_fn(fun, step: dict, lower: dict, upper: dict):
       step, lower, upper: dicts with the keys of ``variables`` (values broadcast to their
         shapes): the step and the bounds; a point is clipped to its bounds, so the
         difference is one-sided at a bound (and zero where lower == upper).
+      valid: optional ``aux -> bool`` (traced), whether a point's value can be used (e.g.
+        its rollout stayed clean).  Along a component with one bad side the difference is
+        one-sided from the centre (the good side against the centre); with both sides bad
+        that component of the gradient is 0.  The centre itself is not checked here (the
+        caller decides what a bad centre means).
 
     Returns:
       ``variables -> (value, aux, grad, aux_all)``: value and aux at ``variables``, the
@@ -461,9 +466,20 @@ def central_difference_fn(fun, step: dict, lower: dict, upper: dict):
         eye = jnp.eye(x.size, dtype=x.dtype)
         points = jnp.concatenate([x[None], x + eye * up[:, None], x - eye * down[:, None]])
         values, aux = jax.vmap(lambda xi: fun(unravel(xi)))(points)
-        n, span = x.size, up + down
-        g = jnp.where(span > 0, (values[1:n + 1] - values[n + 1:]) / jnp.where(span > 0, span, 1), 0.0)
-        return values[0], jax.tree.map(lambda a: a[0], aux), unravel(g), aux
+        n = x.size
+        centre, plus, minus = values[0], values[1:n + 1], values[n + 1:]
+        if valid is None:
+            ok_p = ok_m = jnp.ones((n,), bool)
+        else:
+            ok = jax.vmap(valid)(aux) & jnp.isfinite(values)
+            ok_p, ok_m = ok[1:n + 1], ok[n + 1:]
+        # each side's reach: 0 where it is bad, so the difference falls back on the centre
+        reach_p, reach_m = jnp.where(ok_p, up, 0.0), jnp.where(ok_m, down, 0.0)
+        span = reach_p + reach_m
+        top = jnp.where(ok_p, plus, centre)
+        bottom = jnp.where(ok_m, minus, centre)
+        g = jnp.where(span > 0, (top - bottom) / jnp.where(span > 0, span, 1), 0.0)
+        return centre, jax.tree.map(lambda a: a[0], aux), unravel(g), aux
     return fd
 
 
@@ -580,6 +596,8 @@ def design_dataset(history: list[dict], conf: DesignConfig):
         "grad_norm": ("iteration", [h["grad_norm"] for h in history]),
         "wall_time": ("iteration", [h["wall_time"] for h in history], {"units": "s"}),
         "status": ("iteration", [h["status"] for h in history]),
+        "fd_dropped": ("iteration", [h.get("fd_dropped", 0) for h in history],
+                       {"long_name": "finite-difference points left out (their rollouts went bad)"}),
     }
     ds = xr.Dataset({k: xr.Variable(*v) for k, v in data.items()}, coords={"iteration": it})
     for k in conf.variables:
@@ -661,7 +679,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     def objective(v, ref):
         part_imp, (imp, status) = impulse_objective(v, ref)
         other, (part_mat, part_pen, mat) = other_objective(v)
-        return part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat)
+        return part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat, jnp.zeros((0,), jnp.int32))
 
     def smoothed_value_and_grad(v, ref):
         """smoothing.gradient = finite_difference: central differences of the (ensemble)
@@ -670,12 +688,18 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
                                    {k: sm.step * (np.asarray(b.upper, float) - np.asarray(b.lower, float))
                                     for k, b in conf.variables.items()},
                                    {k: b.lower for k, b in conf.variables.items()},
-                                   {k: b.upper for k, b in conf.variables.items()})
+                                   {k: b.upper for k, b in conf.variables.items()},
+                                   valid=lambda aux: aux[1] == 0)
         part_imp, (imp, _), g_imp, (_, statuses) = fd(v)
-        status = jax.lax.reduce(statuses, np.int32(0), jax.lax.bitwise_or, (0,))   # every point must be clean
+        # an overflow at any point re-allocates and repeats the whole evaluation; a
+        # perturbed design whose rollout went bad otherwise (a blow-up, e.g. a gap between
+        # two solids too narrow for the walls) is left out of its component's difference
+        # (one-sided from the centre); a bad centre stops the study
+        overflow = jnp.any(statuses == Status.NEIGHBOUR_OVERFLOW)
+        status = jnp.where(overflow, np.int32(Status.NEIGHBOUR_OVERFLOW), statuses[0])
         (other, (part_mat, part_pen, mat)), g_other = jax.value_and_grad(other_objective, has_aux=True)(v)
         grad = jax.tree.map(jnp.add, g_imp, g_other)
-        return (part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat)), grad
+        return (part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat, statuses[1:])), grad
 
     def make_grad_fn():
         # a fresh closure each time: jax caches traces by function, and the trace holds
@@ -719,13 +743,13 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
             t0 = time.perf_counter()
             while True:
                 (loss, aux), grad = grad_fn(vars_, ref)
-                imp, status, p_imp, p_mat, p_pen, mat = aux
+                imp, status, p_imp, p_mat, p_pen, mat, fd_status = aux
                 jax.block_until_ready(grad)
                 if int(status) == Status.NEIGHBOUR_OVERFLOW:
                     grow()
                     continue
                 break
-            gnorm = float(optax.global_norm(grad))
+            gnorm = float(optax.tree.norm(grad))
             params = with_variables(params0, name, vars_)
             cons = {k: float(v) for k, v in constraint_values(scene, conf, params).items()}
             rec = {"loss": float(loss), "impulse": float(imp), "status": int(status),
@@ -734,6 +758,12 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
                    "params": {k: np.asarray(v).tolist() for k, v in vars_.items()},
                    "grad": {k: np.asarray(g).tolist() for k, g in grad.items()},
                    "constraints": cons}
+            dropped = [int(c) for c in np.asarray(fd_status) if int(c)]
+            if dropped:
+                rec["fd_dropped"] = len(dropped)
+                log(f"iteration {it}: {len(dropped)} of {np.asarray(fd_status).size} finite-difference points "
+                    f"went bad ({Status.describe(int(np.bitwise_or.reduce(dropped)))}); their components "
+                    f"use one-sided differences")
             if int(status) or not np.isfinite(gnorm):
                 rec["wall_time"] = time.perf_counter() - t0
                 history.append(rec)

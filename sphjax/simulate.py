@@ -153,11 +153,12 @@ class Simulation:
         one (P, D + 1) reduction was measured slower on XLA:CPU).
 
         Returns:
-          dict quantity -> (N, D) or (N,) sums, for the quantities that have pair terms.
+          dict quantity -> (N,) + trailing sums, for the quantities that have pair terms
+          (the rates of ``QUANTITIES`` and any by-product an effect reduces for its own
+          ``after_pairs``, e.g. the walls' velocity-gradient sum).
         """
-        dim = self.scene.dim
-        return {q: self._reduce(pairs, pair_terms[q], n, (dim,) if q == "acceleration" else ())
-                for q in QUANTITIES if pair_terms[q]}
+        return {q: self._reduce(pairs, terms, n, terms[0][0].shape[1:])
+                for q, terms in pair_terms.items() if terms}
 
     def pair_contexts(self, params, fields, nbrs):
         """One :class:`PairContext` per stored pair set (the rows and the spill list)."""
@@ -208,7 +209,7 @@ class Simulation:
                 terms_of = pair_terms[eff.name if eff.name in apart else None]
                 for terms, (_, ctx) in zip(terms_of, contexts):
                     for q, c in eff.pair(ctx).items():
-                        terms[q].append(c)
+                        terms.setdefault(q, []).append(c)
                 own[eff.name] = eff.particle(s, params, fields, walls)
                 for q, c in own[eff.name].items():
                     if q in particle_terms:

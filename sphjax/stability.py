@@ -312,6 +312,37 @@ def box_corner_3d(a_dx: float = 6.0, tau_end: float = 6.0, frames: int = 60) -> 
 JET_SPEED = 20.0             # m/s
 
 
+# the mound of design 107 of the equal-budget random search (experiments/design/equal_budget):
+# its shoreward foot 0.3 dx from the beach toe at x = 1.2 m
+POCKET_MOUND = {"center": [1.1123247], "crest_height": 0.08288053, "crest_width": 0.05224274, "slope": 0.41782171}
+
+
+def narrow_pocket(spacing: float = 0.02, t_end: float = 1.4, mound: dict | None = None, frames: int = 14) -> Scene:
+    """configs/breakwater_runup_2d.yaml's run-up flume (solitary wave H = 0.03 m on d = 0.1 m,
+    1:4 beach from x = 1.2 m) with a mound whose shoreward foot nearly meets the beach toe:
+    a pocket whose particles sit within 0.7 dx of the floor, the mound and the beach, where
+    the three solids' ghost regions overlap.  ``mound``: the mound's shape parameters
+    (default :data:`POCKET_MOUND`)."""
+    shape = {"type": "mound", "base": -0.01, **(mound or POCKET_MOUND)}
+    raw = {
+        "name": "narrow_pocket", "dim": 2, "dtype": "float32",
+        "domain": {"lower": [0.0, 0.0], "upper": [2.0, 0.3]},
+        "fluid": [{"region": {"type": "water", "level": 0.1}, "lattice": "square",
+                   "initial": {"type": "solitary_wave", "height": 0.03, "crest": 0.45, "depth": 0.1}}],
+        "solids": [{"name": "beach", "shape": {"type": "halfspace", "point": [1.2, 0.0], "normal": [-0.25, 1.0]}},
+                   {"name": "breakwater", "shape": shape}],
+        "particles": {"spacing": spacing, "hdx": 1.3},
+        "eos": {"type": "tait", "gamma": 7.0, "max_speed": 1.3},
+        "kernels": {"default": "wendland_c2"},
+        "density": {"method": "continuity"},
+        "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
+        "gravity": [0.0, -G],
+        "artificial_viscosity": {"alpha": 0.05},
+        "solver": {"t_end": t_end, "frame_interval": t_end / frames, "dt_factor": 0.3},
+    }
+    return build_scene(parse_config(raw))
+
+
 JET_SPEED_BOUND = 5.0 * JET_SPEED   # m/s: the jet case's speed criterion (see tests/stability/test_jet.py)
 
 
@@ -385,16 +416,22 @@ def gradient_growth(scene: Scene, steps_per_frame: int = 250, n_frames: int = 8)
     """
     scene = dataclasses.replace(scene, steps_per_frame=steps_per_frame)
     sim = build(scene)
-    params, state, nbrs = sim.init(capacity_factor=2.0)
-
-    def centroids(p):
-        _, nb, frames = sim.rollout_fn(p, state, nbrs, n_frames)
-        cx = jnp.mean(frames["position"][:, :, 0], axis=1)
-        return cx, (cx, frames["status"], nb.overflow)
-
+    capacity = 2.0
     t0 = time.perf_counter()
-    jac, (cx, status, overflow) = sim.jit(jax.jacrev(centroids, has_aux=True))(params)
-    jax.block_until_ready(jac)
+    while True:      # an overflow re-allocates 1.5x larger and repeats (never a dropped neighbour)
+        params, state, nbrs = sim.init(capacity_factor=capacity)
+
+        def centroids(p):
+            _, nb, frames = sim.rollout_fn(p, state, nbrs, n_frames)
+            cx = jnp.mean(frames["position"][:, :, 0], axis=1)
+            return cx, (cx, frames["status"], nb.overflow)
+
+        jac, (cx, status, overflow) = sim.jit(jax.jacrev(centroids, has_aux=True))(params)
+        jax.block_until_ready(jac)
+        if bool(overflow) and capacity < 8.0:
+            capacity *= 1.5
+            continue
+        break
     seconds = time.perf_counter() - t0
     assert not bool(overflow) and np.all(np.asarray(status) == 0), Status.describe(int(np.asarray(status)[-1]))
     norms = {}

@@ -181,6 +181,7 @@ def buchner_config(resolution: int, t_end_tau: float, frame_tau: float = 0.01, g
         "gravity": [0.0, -gravity],
         "artificial_viscosity": {"alpha": 0.02},
         "density_diffusion": {"delta": 0.1},
+        "walls": {"stagnation_continuity": True},
         "solver": {"t_end": t_end_tau * t_scale, "frame_interval": frame_tau * t_scale, "dt_factor": 0.25,
                    "chunk_frames": 20},
     }

@@ -279,3 +279,67 @@ def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path)
     assert sum("re-allocating" in line for line in logs) >= 2        # the first rollout and the gradient
     assert status_small == 0
     assert loss_small == pytest.approx(loss_ok, rel=1e-5) and g_small == pytest.approx(g_ok, rel=1e-4, abs=1e-7)
+
+
+def test_central_difference_fn_falls_back_to_one_sided_where_a_point_is_bad():
+    """A perturbed point flagged bad by ``valid`` (here: a blow-up beyond x = 0.95, with a
+    NaN value) is left out: its component's difference is one-sided from the centre, exact
+    for a linear term; with both sides bad the component is 0; good components stay central."""
+    a = jnp.asarray([1.0, -2.0, 0.5])
+
+    def fun(v):
+        x = v["x"]
+        bad = jnp.any(x > 0.95) | jnp.any(x < -0.95)
+        value = jnp.sum(a * x) + 3.0 * x[2] ** 2
+        return jnp.where(bad, jnp.nan, value), jnp.where(bad, 8, 0).astype(jnp.int32)
+
+    fd = design.central_difference_fn(fun, {"x": [0.1, 0.1, 0.1]}, {"x": -2.0}, {"x": 2.0},
+                                      valid=lambda aux: aux == 0)
+    value, aux, g, statuses = jax.jit(fd)({"x": jnp.asarray([0.9, 0.0, 0.3])})
+    assert int(aux) == 0 and np.isfinite(float(value))
+    assert float(g["x"][0]) == pytest.approx(1.0, rel=1e-4)              # + side bad: backward difference
+    assert float(g["x"][1]) == pytest.approx(-2.0, rel=1e-4)             # central
+    assert float(g["x"][2]) == pytest.approx(0.5 + 6.0 * 0.3, rel=1e-4)  # central, exact for x^2
+    assert int(jnp.sum(statuses != 0)) == 1
+    # both sides bad: a zero component
+    fd2 = design.central_difference_fn(fun, {"x": [1.0, 0.1, 0.1]}, {"x": -2.0}, {"x": 2.0},
+                                       valid=lambda aux: aux == 0)
+    _, _, g2, _ = jax.jit(fd2)({"x": jnp.asarray([0.0, 0.0, 0.3])})
+    assert float(g2["x"][0]) == 0.0 and float(g2["x"][1]) == pytest.approx(-2.0, rel=1e-4)
+
+
+def test_finite_difference_study_leaves_out_a_perturbed_design_that_blows_up(tmp_path, monkeypatch):
+    """In a study, a finite-difference point whose rollout goes bad (here a synthetic loss
+    that flags a blow-up above a crest height just past the start) no longer stops the
+    study: that component is differenced one-sided, the iteration records fd_dropped = 1
+    and says so in the log; the other component stays central."""
+    path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
+    study = design.load_study(path)
+    p0 = design.project(study.scene, study.config, study.scene.initial_params())
+    h0 = float(p0["solids"]["breakwater"]["crest_height"])
+    c0 = float(np.ravel(p0["solids"]["breakwater"]["center"])[0])
+    eps = 0.05 * (0.08 - 0.02)
+
+    def imp(h, c):
+        return 10.0 + 100.0 * (h - 0.03) ** 2 + 5.0 * c + 20.0 * c ** 2
+
+    def fake_loss_fn(scene, *args, **kwargs):
+        def f(params):
+            h = params["solids"]["breakwater"]["crest_height"]
+            c = jnp.sum(params["solids"]["breakwater"]["center"])
+            status = jnp.where(h > h0 + 0.5 * eps, 8, 0).astype(jnp.int32)     # CFL blow-up above h0
+            return jnp.where(status > 0, jnp.nan, imp(h, c)), status
+        return f
+
+    monkeypatch.setattr(design, "loss_fn", fake_loss_fn)
+    logs = []
+    design.run_study(study, tmp_path / "out", progress=False, log=logs.append)
+    with xr.open_dataset(tmp_path / "out" / "design.nc") as ds:
+        g_h = float(ds["grad_crest_height"].values.ravel()[0])
+        g_c = float(ds["grad_center"].values.ravel()[0])
+        assert int(ds["fd_dropped"][0]) == 1 and int(ds["status"][0]) == 0
+    i0 = imp(h0, c0)
+    assert g_h == pytest.approx((imp(h0, c0) - imp(h0 - eps, c0)) / eps / i0, rel=1e-3)     # backward
+    ec = 0.05 * (0.45 - 0.3)
+    assert g_c == pytest.approx((imp(h0, c0 + ec) - imp(h0, c0 - ec)) / (2 * ec) / i0, rel=1e-3)   # central
+    assert any("1 of 4 finite-difference points went bad" in line for line in logs)

@@ -6,10 +6,12 @@ p/(rho g H) = 0.54 +- 0.08 after the impact.  Two measures of the wall pressure 
 the wall load (:func:`sphjax.recorders.wall_pressure`, the normal force the wall takes per
 unit area) and the particle-pressure probe (:func:`sphjax.recorders.probe_pressure`, a
 Shepard average of the pressures of the particles next to the wall point).  At rest they
-agree; in the run-up the first particle layer at the wall carries a pressure excess that
-the probe reads and the wall does not feel (see ``wall_layer_profile``).  Prints each
-criterion for both and whether it passes; writes a PNG of both signals against the data
-to experiments/validation/out/.
+agree; ``wall_layer_profile`` shows the particle pressures against the distance from the
+wall in the plateau (a first-layer excess there is what the probe reads and the wall does
+not feel; the walls' velocity-gradient continuity share in stagnation flows removed most
+of the one it once had).
+Prints each criterion for both and whether it passes; writes a PNG of both signals
+against the data to experiments/validation/out/.
 
 Usage:  python experiments/validation/dam_break_buchner.py [--resolution 40 80] [--t-end 5]
 """

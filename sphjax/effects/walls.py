@@ -24,6 +24,14 @@ continuum kernel integrals this module used before):
     (2 m v.n sum F s rather than half that), so a layer pressed against the wall is as
     stiff as the bulk; with the plain integral the whole tank bounces slowly on a soft
     layer and p(y) is off by tens of per cent;
+  * for the continuity term, where a particle approaches the wall in a flow that turns
+    along it (a stagnation flow), the ghosts' velocities are the mirror image of the
+    fluid's velocity field at their mirror points (linear from the particle with the
+    fluid's velocity gradient), not of the particle's own velocity alone: with the latter
+    such a flow reads as a compression, and a particle that reaches the wall from the bulk
+    keeps a density surplus that holds the first layer off the wall at too high a pressure
+    (:func:`_extrapolated_ghost_rate`, which also says why flows leaving a wall keep the
+    mirrored particle velocity);
   * ghosts fixed in the wall frame come closer as a particle approaches, so the wall
     push grows smoothly as the distance shrinks (ghosts locked to the particle leave it
     flat below Delta/2 and an unstable mode along the wall);
@@ -55,6 +63,8 @@ from sphjax.geometry.sdf import safe_norm, shape_sdf
 
 PROJECTION_MARGIN = 0.1  # keep particles at least 0.1 dx from every wall
 EPS = 0.01               # eta^2 = EPS h^2, as in the viscosity and diffusion pair terms
+GRADIENT_FLOOR = 0.1     # regularisation of the fluid moment matrix in the walls' velocity gradient
+MOMENT_FLOOR = 0.1       # the walls' fluid moment matrix is kept >= 0.1 M_lat (see _floored)
 
 
 # ------------------------------------------------------------------ ghost tables
@@ -357,8 +367,31 @@ def _gain_lists(scene, fields, n, sums):
                                            + f22 * n2[i] * n2[j] + qtt)
     vol = fields["mass"] / fields["density"]
     fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
-    inv = _inverse_small(fluid)
+    inv = _inverse_small(_floored(fluid, MOMENT_FLOOR * lat.moment))
     return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
+
+
+def _floored(m, floor):
+    """m + lam I with lam = max(0, floor - g), g = min_i (m_ii - sum_{j != i} |m_ij|) the
+    Gershgorin lower bound of the symmetric matrix m's smallest eigenvalue: its
+    eigenvalues are then at least ``floor``.  Nested lists m[i][j] of (N,) arrays.
+
+    The walls' fluid moment matrix M_F is the full lattice's M_lat I minus every body's
+    ghost moments.  One flat wall leaves it at least 0.4 M_lat (its ghosts hold at most
+    half the support; the bound is within 1.21x of the true eigenvalue at any
+    orientation), and box corners are corrected by inclusion-exclusion, so a floor of
+    0.1 M_lat (``MOMENT_FLOOR``) changes nothing there.  Where the ghost regions of two
+    or three solids overlap (a pocket between a breakwater's foot and a beach toe, with
+    particles within 0.7 dx of three walls) the sum counts the overlap more than once,
+    M_F nears singular or turns indefinite, and its inverse in the tangential gain K
+    threw the pocket's particles out at hundreds of m/s within a few steps."""
+    dim = len(m)
+    g = None
+    for i in range(dim):
+        row = m[i][i] - sum(jnp.abs(m[i][j]) for j in range(dim) if j != i)
+        g = row if g is None else jnp.minimum(g, row)
+    lam = jnp.maximum(floor - g, 0.0)
+    return [[m[i][j] + (lam if i == j else 0.0) for j in range(dim)] for i in range(dim)]
 
 
 def _inverse_small(m):
@@ -381,6 +414,97 @@ def _inverse_small(m):
     raise ValueError(f"walls: no closed-form inverse for dimension {dim}")
 
 
+def _extrapolated_ghost_rate(gradient_sum, nb, normal, lattice_moment, own_fill, lattice_fill, wall_strain):
+    """The share of the walls' continuity rate that follows from the fluid's velocity
+    gradient, (N,) kg/m^3/s: in a stagnation flow against a wall, the ghosts' spreading
+    along it.
+
+    A ghost at normal offset s and tangential offset t from particle i (wall at distance
+    d, normal n) carries the mirror image of the velocity at its mirror point
+    x_i + (s - 2d) n + t, extrapolated linearly from the particle with the velocity
+    gradient G (G_kq = dv_k/dx_q).  Then
+      v_i - v_g = [2 v.n + (s - 2d) n.G.n + n.G.t] n - (s - 2d) (G n)_t - G_tt t,
+    and the sum of m (v_i - v_g) . grad_i W over the ghost lattice, grad_i W = F (s n - t),
+    is (terms odd in t cancel)
+      2 m (v.n) Fs + m (n.G.n) (Fss - 2 d Fs) + m tr_t(G) Ftt.
+    The first term is the mirrored particle velocity (in :meth:`Walls._body_lists`); this
+    returns the rest with the ghosts' tangential divergence from incompressibility,
+    tr_t(G) = -n.G.n:  m (n.G.n) (Fss - 2 d Fs - Ftt) (at d = dx/2, Wendland C2,
+    h = 1.3 dx: -0.035 rho n.G.n from the normal part, +0.21 rho n.G.n from the tangential
+    one).  The measured trace of G is not used for tr_t: it is the O(Ma^2) compression
+    plus noise, and feeding it back stiffens the wall layer's acoustic response (the long
+    still-water tank's start-up transient grew from 0.0092 to 0.0113 sqrt(gH) with it).
+
+    The normal strain rate that the ghosts are extrapolated with is limited: it is the
+    minmod of two one-sided estimates, the bulk side n.G.n (from the fluid neighbours) and
+    the wall side (v - U).n / d (the no-penetration condition: the normal velocity goes
+    from 0 at the wall to (v - U).n at the particle), and it is used only where both are
+    compressive, min(0, max(n.G.n, (v - U).n / d)).  That is the stagnation flow of a
+    particle approaching the wall while the flow turns along it (the run-up at the far
+    wall of a dam break), where the mirrored particle velocity alone reads a compression
+    of about 0.18 rho |n.G.n|: a particle that reaches the wall from the bulk then
+    carries a density surplus that the wall force, from the ghosts' fixed lattice,
+    answers by holding the first layer farther out at a higher pressure (the Buchner probe
+    read 0.75-0.77 for 0.54), and the no-tension floor (rho >= rho0) keeps every such
+    compression.  The limiter takes the smaller slope, as in a MUSCL reconstruction, so
+    the ghosts' field is never steeper than the particle's own approach to the wall
+    supports, and it is continuous in v, d and G.  Where the flow leaves a wall
+    (n.G.n > 0: the back wall of a collapsing column) the mirrored particle velocity
+    misses the ghosts' convergence along the wall and reads a false expansion, which the
+    floor bounds by the particle's own pressure; the share is not applied there.  Applied
+    there it does harm: on a first layer that lags behind the receding bulk (measured at
+    the back wall of the 2D dam break: the first layer at 0.003 m/s, the second and third
+    at 0.02-0.035 m/s) n.G.n is the layers' separation rate, and the compression it adds
+    holds the first layer at a higher pressure, which drives the layers apart.  The
+    column height at the back wall then ran 14.7 % above Martin & Moyce's Table 6 with
+    the unlimited two-sided share (12.5 % with the measured tangential trace instead of
+    -n.G.n, 10.8 % with the minmod of both signs, 9.2 % without any share; limit 10 %).
+
+    G = S (M + 0.1 M_lat I)^{-1}: S = sum_j V_j (v_j - v_i) (x) grad_i W_ij and
+    M = -sum_j V_j F_ij x_ij (x) x_ij, the fluid's own moment matrix (both from
+    :meth:`Walls.pair`), so G is first-order exact where the wall or a free surface cuts the
+    support.  The floor keeps G bounded where the support is nearly empty (for a linear
+    field G = G_true M (M + 0.1 M_lat I)^{-1}, never larger than G_true); the lattice's moment
+    matrix with the ghosts removed is not used: where two bodies' ghost lattices overlap (a
+    solid on the floor) it is near singular.  The share is scaled by the fluid's fill of the
+    support, (V_i W(0) + sum_j V_j W_ij) / (the kernel mass a full lattice puts on the fluid
+    side), clipped to [0, 1]: the ghost sums mirror a full lattice, and where a free surface
+    cuts the support (the top of a column at a wall, a run-up sheet, a splash) the mirrored
+    fluid is cut too.  Box-corner quadrants are counted once per wall in this share (no
+    inclusion-exclusion).
+
+    Args:
+      gradient_sum: (N, D*D + D(D+1)/2 + 1): S_kq at index k*D + q, then the upper triangle
+        of M (:func:`_upper` order), then sum_j V_j W_ij; 1/s, dimensionless, dimensionless.
+      nb: wall normals [b][k] of (N,) arrays.
+      normal: per body b, m (Fss - 2 d Fs - Ftt), (N,) kg/m^3.
+      lattice_moment: M_lat of the ghost tables.
+      own_fill: V_i W(0), (N,).  lattice_fill: the lattice's kernel mass on the fluid side, (N,).
+      wall_strain: per body b, the wall-side slope (v - U).n / d, (N,) 1/s (d at least the
+        projection margin).
+    """
+    dim = len(nb[0])
+    pairs = _upper(dim)
+    moment = [[gradient_sum[:, dim * dim + pairs.index((min(k, q), max(k, q)))] + (GRADIENT_FLOOR * lattice_moment
+                                                                                  if k == q else 0.0)
+               for q in range(dim)] for k in range(dim)]
+    inv = _inverse_small(moment)
+    grad = [[sum(gradient_sum[:, k * dim + q] * inv[q][p] for q in range(dim)) for p in range(dim)]
+            for k in range(dim)]                                  # G[k][p] = d v_k / d x_p
+    rate = jnp.zeros_like(gradient_sum[:, 0])
+    for b, n in enumerate(nb):
+        strain = sum(n[k] * grad[k][p] * n[p] for k in range(dim) for p in range(dim))   # n.G.n, 1/s
+        # minmod of the bulk-side and wall-side slopes, compressive only
+        rate = rate + normal[b] * jnp.minimum(0.0, jnp.maximum(strain, wall_strain[b]))
+    fill = jnp.clip((own_fill + gradient_sum[:, -1]) / lattice_fill, 0.0, 1.0)
+    return fill * rate
+
+
+def _upper(dim):
+    """Index pairs (k, l), k <= l, of the independent entries of a symmetric D x D matrix."""
+    return [(k, l) for k in range(dim) for l in range(k, dim)]
+
+
 def _stack_bodies(acc_b):
     """Lists acc[b][k] of (N,) arrays -> (N, B, D)."""
     return jnp.stack([jnp.stack(acc, -1) for acc in acc_b], 1)
@@ -395,21 +519,39 @@ class Walls(Effect):
     (v_i - v_g = 2 (v.n) n; 2 v for no-slip) and pressure P_g = P_i - rho_i (g.n) s + G_t.t.
     With the tabulated ghost sums of :class:`GhostTables` (minus corner quadrants):
       pressure     a += -(2 m P/rho^2) Fs n + (m/rho) (g.n) Fss n + K (A + const)
-      continuity   drho/dt += 2 m (v.n) Fs
+      continuity   drho/dt += 2 m (v.n) Fs + m e (Fss - 2 d Fs - Ftt),  e = min(0, max(n.G.n, v.n / d))
       artificial   a += (2 alpha c0 h m/rho) min(v.n, 0) Fss_eta n
                    - (4 beta h^2 m/rho) min(v.n, 0)^2 Fsss_eta2 n   (quadratic term, beta > 0)
       laminar      a += (4 nu m/rho) F_eta (v.n) n  (free slip) or (4 nu m/rho) F_eta v
       Molteni      drho/dt += 2 delta h c0 m rho0 (g.n) Fs_eta / (rho c0^2)
     For a moving wall (the wavemaker's piston, velocity U) the ghosts mirror the velocity
     relative to the wall: v.n becomes (v - U).n (and v becomes v - U in the no-slip term).
-    where K is :func:`_gain_lists` (applied in ``after_pairs`` to the fluid pressure sum A).
+    where K is :func:`_gain_lists` (applied in ``after_pairs`` to the fluid pressure sum A)
+    and G the fluid's velocity gradient (:func:`_extrapolated_ghost_rate`, also applied in
+    ``after_pairs``, from the pair sum of :meth:`pair`).
     Fourtakas diffusion sees no wall term: the ghosts are hydrostatic.  Units: SI, with
     a in m/s^2 and drho/dt in kg/m^3/s.
     """
 
     name: str = "walls"
 
-    reads_reduced: ClassVar[tuple] = ("pressure",)
+    reads_reduced: ClassVar[tuple] = ("pressure", "walls")
+
+    def pair(self, ctx):
+        """With continuity density: the fluid's velocity-gradient sum
+        sum_j V_j (v_j - v_i) (x) grad_i W_ij (D*D entries, row-major, 1/s) and its moment
+        matrix -sum_j V_j F_ij x_ij (x) x_ij (the upper triangle) and the Shepard sum
+        sum_j V_j W_ij, at both ends of every pair, (P, D*D + D(D+1)/2 + 1): :meth:`after_pairs` makes the velocity gradient that the ghosts'
+        velocities are extrapolated with (:func:`_extrapolated_ghost_rate`)."""
+        s = ctx.scene
+        if s.density_method != "continuity" or not s.walls or not s.config.walls.stagnation_continuity:
+            return {}
+        f = ctx.grad_over_r("pressure")
+        (rho_i, rho_j), (m_i, m_j) = ctx.rho, ctx.m
+        dim = s.dim
+        t = jnp.stack([-ctx.dv[:, k] * ctx.dx[:, l] * f for k in range(dim) for l in range(dim)]
+                      + [-ctx.dx[:, k] * ctx.dx[:, l] * f for k, l in _upper(dim)] + [ctx.w("pressure")], -1)
+        return {"velocity_gradient_sum": ((m_j / rho_j)[:, None] * t, (m_i / rho_i)[:, None] * t)}
 
     def after_pairs(self, scene, params, fields, walls, reduced, own):
         """K_i A_i: the tangential gain (:func:`_gain_lists`, per particle, computed once in
@@ -417,28 +559,37 @@ class Walls(Effect):
         symmetric pressure sum A_i (the pressure effect's reduced pair terms).  Summed per
         pair this would be sum_j K_i m_j T_ij = K_i A_i, so it is applied once per particle,
         after the reduction.  Returns (N, D) m/s^2 as ``acceleration`` and again as
-        ``wall_pair_acceleration`` (for the impulse record)."""
-        gain = own.get("wall_gain")                              # [i][k] of (N,)
-        if gain is None or "pressure" not in reduced or "acceleration" not in reduced["pressure"]:
-            return {}
-        a_p = reduced["pressure"]["acceleration"]               # (N, D)
+        ``wall_pair_acceleration`` (for the impulse record).  With continuity density also
+        the velocity-gradient share of the walls' continuity term (N,) kg/m^3/s as
+        ``density_rate`` (:func:`_extrapolated_ghost_rate`, from this effect's own pair sum)."""
         dim = scene.dim
-        acc = jnp.stack([sum(gain[i][k] * a_p[:, k] for k in range(dim)) for i in range(dim)], -1)
-        return {"acceleration": acc, "wall_pair_acceleration": acc}
+        out = {}
+        gain = own.get("wall_gain")                              # [i][k] of (N,)
+        if gain is not None and "acceleration" in reduced.get("pressure", {}):
+            a_p = reduced["pressure"]["acceleration"]           # (N, D)
+            acc = jnp.stack([sum(gain[i][k] * a_p[:, k] for k in range(dim)) for i in range(dim)], -1)
+            out.update(acceleration=acc, wall_pair_acceleration=acc)
+        cont = own.get("wall_continuity")
+        if cont is not None and "velocity_gradient_sum" in reduced.get("walls", {}):
+            out["density_rate"] = _extrapolated_ghost_rate(reduced["walls"]["velocity_gradient_sum"], *cont)
+        return out
 
     def particle(self, scene, params, fields, walls):
         """Per-particle wall terms: ``acceleration`` (N, D), ``density_rate`` (N,) with
         continuity density, per-body ``wall_acceleration`` (N, B, D) when the scene records
         the impulse (box-corner corrections go to the body whose normal they act along, so
-        the bodies' sum is the particle's wall term), and ``wall_gain`` for
+        the bodies' sum is the particle's wall term), and ``wall_gain`` and
+        ``wall_continuity`` (the coefficients of :func:`_extrapolated_ghost_rate`) for
         :meth:`after_pairs`."""
         d, n = walls                                   # (N, B), (N, B, D)
         if d.shape[1] == 0:
             return {}
-        acc_b, drho, gain = self._body_lists(scene, params, fields, walls)
+        acc_b, drho, gain, cont = self._body_lists(scene, params, fields, walls)
         out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
         if scene.density_method == "continuity":
             out["density_rate"] = drho
+            if scene.config.walls.stagnation_continuity:
+                out["wall_continuity"] = cont
         if scene.has("impulse"):
             # per body, for the impulse record.  XLA:CPU recomputes every body's terms in
             # this second consumer (+17 % flops in the 2D beach's rates); optimization
@@ -451,16 +602,19 @@ class Walls(Effect):
 
     def body_terms(self, scene, params, fields, walls):
         """Acceleration of each particle due to each wall body (N, B, D), m/s^2, and the
-        total wall density rate (N,), kg/m^3/s, without the tangential gain's share of the
-        fluid pressure sum (:meth:`after_pairs`, which acts along the walls).  Box-corner
+        wall density rate (N,), kg/m^3/s, without the tangential gain's share of the
+        fluid pressure sum (:meth:`after_pairs`, which acts along the walls) and without
+        the velocity-gradient share of the continuity term (which needs the pair sums).  Box-corner
         corrections go to the body whose normal they act along, so the bodies' sum is the
         particle's per-particle wall term.  Used by :func:`sphjax.recorders.wall_pressure`."""
-        acc_b, drho, _ = self._body_lists(scene, params, fields, walls)
+        acc_b, drho, _, _ = self._body_lists(scene, params, fields, walls)
         return _stack_bodies(acc_b), drho
 
     def _body_lists(self, scene, params, fields, walls):
-        """Wall terms as lists: acc[b][k] (N,) per body and component, drho (N,), and the
-        tangential gain K[i][k] (:func:`_gain_lists`; None without the pressure effect)."""
+        """Wall terms as lists: acc[b][k] (N,) per body and component, drho (N,) (without
+        the velocity-gradient share, :func:`_extrapolated_ghost_rate`), the tangential gain
+        K[i][k] (:func:`_gain_lists`; None without the pressure effect) and the
+        coefficients of the velocity-gradient share (None without continuity density)."""
         d, n = walls
         dim, n_body = scene.dim, d.shape[1]
         rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
@@ -486,7 +640,7 @@ class Walls(Effect):
         vn = [sum(nb[b][k] * rel[b][k] for k in range(dim)) for b in range(n_body)]
         acc = [[jnp.zeros_like(rho) for _ in range(dim)] for _ in range(n_body)]
         drho = jnp.zeros_like(rho)
-        gain = None
+        gain = cont = None
 
         def add_along_normal(b, mag):
             for k in range(dim):
@@ -514,8 +668,18 @@ class Walls(Effect):
                     acc[b][i] = (acc[b][i] + const[i] + hydro_mag[b] * nb[b][i]
                                  + sum(gain[i][k] * const[k] for k in range(dim)))
         if scene.density_method == "continuity":
-            fs = sums.row("Fs")
+            fs, fss, ftt = sums.row("Fs"), sums.row("Fss"), sums.row("Ftt")
             drho = drho + 2.0 * m * sum(vn[b] * fs[:, b] for b in range(n_body))
+            normal = [m * (fss[:, b] - 2.0 * d[:, b] * fs[:, b] - ftt[:, b]) for b in range(n_body)]
+            # the fluid's kernel mass that a full lattice would put inside the support
+            vol = fields["mass"] / rho
+            lattice_fill = sums.tables.mass - vol * jnp.sum(sums.row("W"), axis=1)
+            for c in range(len(corners)):
+                lattice_fill = lattice_fill + vol * sums.corner("W", c)
+            own_fill = vol * scene.kernels["pressure"].w(0.0, scene.smoothing_length, dim)
+            near = jnp.maximum(d, PROJECTION_MARGIN * scene.spacing)
+            wall_strain = [vn[b] / near[:, b] for b in range(n_body)]
+            cont = (nb, normal, sums.tables.moment, own_fill, lattice_fill, wall_strain)
         if scene.has("viscosity.artificial"):
             h, c0 = scene.smoothing_length, scene.sound_speed
             alpha = scene.config.artificial_viscosity.alpha
@@ -555,7 +719,7 @@ class Walls(Effect):
             for c, (b1, b2) in enumerate(corners):
                 rate = rate - gn[b1] * sums.corner("Fs1_eta", c) - gn[b2] * sums.corner("Fs2_eta", c)
             drho = drho + k * rate
-        return acc, drho, gain
+        return acc, drho, gain, cont
 
     def constrain(self, scene, params, position, velocity, walls_fn):
         margin = PROJECTION_MARGIN * scene.spacing

@@ -71,3 +71,24 @@ def test_3d_box_corner(corner_3d):
     st.assert_integrity(m, dx)
     assert float(m["min_wall_distance"]) >= 0.0
     assert rise <= 0.01, f"E rose {rise:.2%} above E(0)"
+
+
+@pytest.fixture(scope="module")
+def pocket(tmp_path_factory, worker_id):
+    def compute():
+        return st.measure("narrow_pocket", st.run_checked(st.narrow_pocket()))
+    return shared("narrow_pocket", compute, tmp_path_factory, worker_id)
+
+
+def test_narrow_pocket_between_two_solids(pocket):
+    """A mound whose shoreward foot is 0.3 dx from a beach toe (design 107 of the equal-budget
+    random search), d/dx = 5, a solitary wave to 1.4 s.  The three solids' ghost regions
+    overlap in the pocket; before the walls' moment floor (walls._floored) the fluid moment
+    matrix there was indefinite and this run stopped at step 4 (CFL violated; 5 of the 8
+    such designs blew up as regular runs, all 8 in the design study's masked mode).
+    Criteria: integrity, and no particle faster than the wave's celerity
+    sqrt(g (d + H)) = 1.13 m/s (measured 2026-12-17: 0.61 m/s)."""
+    m = pocket
+    report("narrow pocket", m, max_speed=float(m["max_speed"].max()))
+    st.assert_integrity(m, float(m["spacing"]))
+    assert float(m["max_speed"].max()) <= np.sqrt(st.G * 0.13)

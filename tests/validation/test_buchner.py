@@ -7,13 +7,13 @@ full-resolution runs):
     per unit area (Newton's third law on the wall terms), what a transducer measures;
   * the particle probe, :func:`sphjax.recorders.probe_pressure`: a Shepard average of the
     pressures of the particles within the kernel support of the wall point.
-At rest both are rho0 g (H - y).  In the run-up after the impact the first particle layer
-at the wall carries a pressure excess that the wall does not feel (the wall continuity term
-2 m v.n sum F s counts the approach of mirrored ghosts, twice the approach to the fixed ghost
-lattice that sets the wall force, so a particle that reaches the wall from the bulk keeps a
-density surplus of up to the ghosts' kernel share); the probe reads it and over-predicts the
-plateau by 30-70 % at H/dx 10-40, the wall load does not.  The plateau criterion is checked
-on the wall load; the probe's excess is recorded as a strict xfail.
+At rest both are rho0 g (H - y); both are held to the plateau criterion.  The probe reads
+the pressures of the first particle layer, which carried an excess in the run-up (probe
+plateau ~0.77 at H/dx = 20) while the walls' continuity term gave the ghosts the mirrored
+particle velocity alone: a flow turning at the wall then read as a compression.  Where a
+particle approaches the wall in such a stagnation flow the ghosts now mirror the fluid's
+velocity field, extrapolated with a limited wall-normal strain rate
+(:func:`sphjax.effects.walls._extrapolated_ghost_rate`).
 """
 from __future__ import annotations
 
@@ -81,10 +81,6 @@ def test_wall_load_plateau_matches_buchner(buchner):
     assert abs(plateau - value) <= tol, f"wall-load plateau p* = {plateau:.3f}, criterion {value} +- {tol}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "open (issue 2): the first particle layer at the wall carries a pressure excess in the run-up "
-    "(mirror-velocity continuity against a fixed ghost lattice); the particle probe reads it and gives "
-    "a plateau of ~0.77 at H/dx = 20, the wall load ~0.53"))
 def test_particle_probe_plateau_matches_buchner(buchner):
     value, tol = BUCHNER_PLATEAU
     plateau = plateau_pressure(buchner["tau"], buchner["probe"])
