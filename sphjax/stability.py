@@ -322,25 +322,13 @@ def narrow_pocket(spacing: float = 0.02, t_end: float = 1.4, mound: dict | None 
     1:4 beach from x = 1.2 m) with a mound whose shoreward foot nearly meets the beach toe:
     a pocket whose particles sit within 0.7 dx of the floor, the mound and the beach, where
     the three solids' ghost regions overlap.  ``mound``: the mound's shape parameters
-    (default :data:`POCKET_MOUND`)."""
-    shape = {"type": "mound", "base": -0.01, **(mound or POCKET_MOUND)}
-    raw = {
-        "name": "narrow_pocket", "dim": 2, "dtype": "float32",
-        "domain": {"lower": [0.0, 0.0], "upper": [2.0, 0.3]},
-        "fluid": [{"region": {"type": "water", "level": 0.1}, "lattice": "square",
-                   "initial": {"type": "solitary_wave", "height": 0.03, "crest": 0.45, "depth": 0.1}}],
-        "solids": [{"name": "beach", "shape": {"type": "halfspace", "point": [1.2, 0.0], "normal": [-0.25, 1.0]}},
-                   {"name": "breakwater", "shape": shape}],
-        "particles": {"spacing": spacing, "hdx": 1.3},
-        "eos": {"type": "tait", "gamma": 7.0, "max_speed": 1.3},
-        "kernels": {"default": "wendland_c2"},
-        "density": {"method": "continuity"},
-        "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
-        "gravity": [0.0, -G],
-        "artificial_viscosity": {"alpha": 0.05},
-        "solver": {"t_end": t_end, "frame_interval": t_end / frames, "dt_factor": 0.3},
-    }
-    return build_scene(parse_config(raw))
+    (default :data:`POCKET_MOUND`).  The impulse record is left out (not what is tested)."""
+    shape = {**POCKET_MOUND, **(mound or {})}
+    return load_scene(CONFIGS / "breakwater_runup_2d.yaml",
+                      [f"solids.1.shape.{k}={v!r}" for k, v in shape.items()]
+                      + [f"particles.spacing={spacing!r}", f"solver.t_end={t_end!r}",
+                         f"solver.frame_interval={t_end / frames!r}",
+                         "effects=[gravity,pressure,viscosity.artificial,density_diffusion.molteni,walls]"])
 
 
 JET_SPEED_BOUND = 5.0 * JET_SPEED   # m/s: the jet case's speed criterion (see tests/stability/test_jet.py)

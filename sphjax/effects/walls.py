@@ -377,10 +377,10 @@ def _floored(m, floor):
     eigenvalues are then at least ``floor``.  Nested lists m[i][j] of (N,) arrays.
 
     The walls' fluid moment matrix M_F is the full lattice's M_lat I minus every body's
-    ghost moments.  One flat wall leaves it at least 0.4 M_lat (its ghosts hold at most
-    half the support; the bound is within 1.21x of the true eigenvalue at any
-    orientation), and box corners are corrected by inclusion-exclusion, so a floor of
-    0.1 M_lat (``MOMENT_FLOOR``) changes nothing there.  Where the ghost regions of two
+    ghost moments.  Against one wall, or in a box corner (corrected by inclusion-exclusion),
+    the bound stays well above the floor of 0.1 M_lat (``MOMENT_FLOOR``): its smallest value
+    over the frames of the 2D dam break, hydrostatic tank and beach was 0.21-0.29 M_lat
+    (2026-12-17), so the floor changes nothing there.  Where the ghost regions of two
     or three solids overlap (a pocket between a breakwater's foot and a beach toe, with
     particles within 0.7 dx of three walls) the sum counts the overlap more than once,
     M_F nears singular or turns indefinite, and its inverse in the tangential gain K
@@ -538,7 +538,7 @@ class Walls(Effect):
     reads_reduced: ClassVar[tuple] = ("pressure", "walls")
 
     def pair(self, ctx):
-        """With continuity density: the fluid's velocity-gradient sum
+        """With continuity density and ``walls.stagnation_continuity``: the fluid's velocity-gradient sum
         sum_j V_j (v_j - v_i) (x) grad_i W_ij (D*D entries, row-major, 1/s) and its moment
         matrix -sum_j V_j F_ij x_ij (x) x_ij (the upper triangle) and the Shepard sum
         sum_j V_j W_ij, at both ends of every pair, (P, D*D + D(D+1)/2 + 1): :meth:`after_pairs` makes the velocity gradient that the ghosts'
@@ -588,7 +588,7 @@ class Walls(Effect):
         out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
         if scene.density_method == "continuity":
             out["density_rate"] = drho
-            if scene.config.walls.stagnation_continuity:
+            if cont is not None:
                 out["wall_continuity"] = cont
         if scene.has("impulse"):
             # per body, for the impulse record.  XLA:CPU recomputes every body's terms in
@@ -614,7 +614,8 @@ class Walls(Effect):
         """Wall terms as lists: acc[b][k] (N,) per body and component, drho (N,) (without
         the velocity-gradient share, :func:`_extrapolated_ghost_rate`), the tangential gain
         K[i][k] (:func:`_gain_lists`; None without the pressure effect) and the
-        coefficients of the velocity-gradient share (None without continuity density)."""
+        coefficients of the velocity-gradient share (None unless continuity density and
+        ``walls.stagnation_continuity``)."""
         d, n = walls
         dim, n_body = scene.dim, d.shape[1]
         rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
@@ -668,8 +669,10 @@ class Walls(Effect):
                     acc[b][i] = (acc[b][i] + const[i] + hydro_mag[b] * nb[b][i]
                                  + sum(gain[i][k] * const[k] for k in range(dim)))
         if scene.density_method == "continuity":
-            fs, fss, ftt = sums.row("Fs"), sums.row("Fss"), sums.row("Ftt")
+            fs = sums.row("Fs")
             drho = drho + 2.0 * m * sum(vn[b] * fs[:, b] for b in range(n_body))
+        if scene.density_method == "continuity" and scene.config.walls.stagnation_continuity:
+            fss, ftt = sums.row("Fss"), sums.row("Ftt")
             normal = [m * (fss[:, b] - 2.0 * d[:, b] * fs[:, b] - ftt[:, b]) for b in range(n_body)]
             # the fluid's kernel mass that a full lattice would put inside the support
             vol = fields["mass"] / rho
