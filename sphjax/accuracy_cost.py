@@ -611,8 +611,8 @@ def summary_markdown(ds) -> str:
         key = (s, "") if s != "baseline" else (s, f"ladder {cases_rank(ds, i)}")
         if key not in keys:
             keys.append(key)
-    ranks = ["ladder coarse", "ladder middle", "ladder fine"]
-    keys.sort(key=lambda k: (list(SETTINGS).index(k[0]), ranks.index(k[1]) if k[1] in ranks else k[1]))
+    ranks = [f"ladder {r}" for r in RANK_NAMES]
+    keys.sort(key=lambda k: (list(SETTINGS).index(k[0]), ranks.index(k[1]) if k[1] in ranks else len(ranks), k[1]))
     head = "| setting | " + " | ".join(f"{c} ({CASES[c].resolution_name})" for c in cases) + " |"
     lines = [head, "|" + "---|" * (len(cases) + 1)]
     for setting, rank in keys:
@@ -634,13 +634,19 @@ def summary_markdown(ds) -> str:
 
 
 def cases_rank(ds, i) -> str:
-    """'coarse', 'middle' or 'fine': the place of a baseline run in its case's ladder."""
+    """'coarse', 'middle', 'fine' (and 'finest' in a ladder of four): the place of a baseline
+    run in its case's ladder."""
     case = ds["case"].values[i]
     res = sorted({int(ds["resolution"].values[j]) for j in _case_rows(ds, case)
                   if ds["setting"].values[j] == "baseline"})
     k = res.index(int(ds["resolution"].values[i]))
-    names = {1: ["only"], 2: ["coarse", "fine"], 3: ["coarse", "middle", "fine"]}.get(len(res))
+    names = {1: ["only"], 2: ["coarse", "fine"], 3: ["coarse", "middle", "fine"],
+             4: ["coarse", "middle", "fine", "finest"]}.get(len(res))
     return names[k] if names else f"#{k + 1}"
+
+
+# the order of :func:`cases_rank`'s names in the summary table
+RANK_NAMES = ("only", "coarse", "middle", "fine", "finest")
 
 
 def sweep(specs: list[RunSpec], repeats: int = 3, time_budget_s: float = 20.0, log=print,

@@ -52,6 +52,20 @@ def test_observed_order_of_a_known_power_law():
     assert order == pytest.approx(2.0, abs=1e-9)
 
 
+def test_summary_table_of_a_four_rung_ladder():
+    """A ladder of four (a/dx 10 to 80) gets rows coarse ... finest in order (it used to crash
+    the report at the end of the full sweep), and a case without the fourth rung says n/a."""
+    rows = [{"case": "dam_break", "setting": "baseline", "resolution": r, "ladder": True, "error": 1.0 / r,
+             "wall_s": 0.01 * r, "cpu_s": 0.02 * r, "dtype": "float32", "message": ""} for r in (10, 20, 40, 80)]
+    rows += [{"case": "hydrostatic", "setting": "baseline", "resolution": r, "ladder": True, "error": 0.01,
+              "wall_s": 0.01 * r, "cpu_s": 0.02 * r, "dtype": "float32", "message": ""} for r in (10, 20, 40)]
+    table = ac.summary_markdown(ac.to_dataset(rows)).splitlines()
+    labels = [line.split(" | ")[0].lstrip("| ") for line in table[2:]]
+    assert labels == [f"baseline, {r} resolution" for r in ("coarse", "middle", "fine", "finest")]
+    assert table[-1].startswith("| baseline, finest resolution | **80: 0.0125 / 0.8 s (1.6)** |")  # least error: on the front
+    assert table[-1].rstrip(" |").endswith("n/a")
+
+
 def test_pareto_front():
     wall = [1.0, 2.0, 3.0, 0.5, np.nan]
     err = [0.1, 0.05, 0.2, 0.3, 0.01]
