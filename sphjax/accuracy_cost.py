@@ -233,7 +233,8 @@ class Setting:
 SETTINGS = {s.name: s for s in (
     Setting("baseline", lambda raw: raw, "the validation config (continuity + delta-SPH, artificial viscosity "
             "alpha = 0.02 (Taylor-Green: laminar), dt factor 0.25, skin 0.25 h, float32)"),
-    Setting("kernel", _kernel, "quintic spline (support 3h) instead of Wendland C2 (2h); Taylor-Green: the reverse"),
+    Setting("kernel", _kernel, "the other kernel: quintic spline (support 3h) instead of Wendland C2 (2h); "
+                              "Taylor-Green and solitary (quintic configs): Wendland C2 instead"),
     Setting("summation", _summation, "density by summation, no density diffusion"),
     Setting("laminar", _laminar, f"laminar (Morris) viscosity nu = {WATER_VISCOSITY:g} m^2/s instead of artificial"),
     Setting("dt_factor=0.125", _set(("solver", "dt_factor"), 0.125), "dt factor C = 0.125"),
@@ -314,8 +315,11 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
     Returns:
       (frames, stats): frames as in :class:`sphjax.Result` (host arrays, t = 0 first);
       stats with ``wall_s`` (median), ``walls`` (all), ``compile_s`` (every compile,
-      re-allocations included), the memory figures, ``steps``, ``rebuilds`` and ``error``
-      (None, or why the run stopped: instability or overflow).
+      re-allocations included), the memory figures, ``steps``, ``rebuilds``,
+      ``reallocations`` and ``overflow_s`` (the wall time of the rollouts that overflowed
+      the neighbour buffer and were run again from t = 0 with a larger one: not in
+      ``wall_s``, but in the sweep's own run time) and ``error`` (None, or why the run
+      stopped: instability or overflow).
     """
     import jax
     from sphjax.simulate import build
@@ -326,7 +330,7 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
     rollout = sim.jit(sim.rollout_fn, static_argnums=3)
     cap = scene.config.neighbours.capacity_factor
     compile_s, error, walls, cpus = 0.0, None, [], []
-    reallocations = 0
+    reallocations, overflow_s = 0, 0.0
     while True:
         t0 = time.perf_counter()
         compiled = rollout.lower(params, state0, nbrs, scene.n_frames).compile()
@@ -337,6 +341,7 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if int(state.bad_status) == Status.NEIGHBOUR_OVERFLOW and reallocations < max_reallocations:
             reallocations += 1
+            overflow_s += wall
             cap *= 1.5
             nbrs = sim.neighbours.allocate(state0.position, cap, volume=scene.volume)
             continue
@@ -359,7 +364,7 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
     stats = {"wall_s": statistics.median(walls), "walls": walls, "cpu_s": statistics.median(cpus),
              "compile_s": compile_s, "load_avg": os.getloadavg()[0],
              "steps": scene.n_frames * scene.steps_per_frame, "rebuilds": int(nb.rebuilds),
-             "reallocations": reallocations, "error": error, **_memory(compiled)}
+             "reallocations": reallocations, "overflow_s": overflow_s, "error": error, **_memory(compiled)}
     return frames, stats
 
 
@@ -388,13 +393,13 @@ def run_spec(spec: RunSpec, repeats: int = 3, time_budget_s: float = 20.0, log=p
         frames, stats = timed_run(scene, repeats, time_budget_s)
     except Exception as e:                   # report and go on with the sweep
         row.update(error=np.nan, wall_s=np.nan, cpu_s=np.nan, load_avg=os.getloadavg()[0], compile_s=np.nan,
-                   repeats=0, steps=0, rebuilds=0,
+                   repeats=0, steps=0, rebuilds=0, reallocations=0, overflow_s=np.nan,
                    peak_bytes=-1, argument_bytes=-1, output_bytes=-1, temp_bytes=-1,
                    message=f"{type(e).__name__}: {e}"[:300])
         log(f" FAILED ({row['message']})")
         return row
-    row.update({k: stats[k] for k in ("wall_s", "cpu_s", "load_avg", "compile_s", "steps", "rebuilds", "peak_bytes",
-                                      "argument_bytes", "output_bytes", "temp_bytes")})
+    row.update({k: stats[k] for k in ("wall_s", "cpu_s", "load_avg", "compile_s", "steps", "rebuilds", "reallocations",
+                                      "overflow_s", "peak_bytes", "argument_bytes", "output_bytes", "temp_bytes")})
     row["repeats"] = len(stats["walls"])
     if stats["error"]:
         row.update(error=np.nan, message=stats["error"])
@@ -405,6 +410,8 @@ def run_spec(spec: RunSpec, repeats: int = 3, time_budget_s: float = 20.0, log=p
             row.update(error=np.nan, message=f"scoring failed: {type(e).__name__}: {e}"[:300])
     log(f" error {row['error']:.4g}, wall {row['wall_s']:.2f} s (median of {row['repeats']}), "
         f"compile {row['compile_s']:.1f} s, {row['peak_bytes'] / 2**20:.1f} MiB"
+        + (f", {row['reallocations']} neighbour re-allocation(s) ({row['overflow_s']:.1f} s of overflowed runs)"
+           if row["reallocations"] else "")
         + (f"  [{row['message']}]" if row["message"] else ""))
     return row
 
@@ -453,6 +460,8 @@ def to_dataset(rows: list[dict], meta: dict | None = None):
              "temp_bytes": ("bytes", "XLA temporary buffer bytes"), "particles": ("1", "particle count"),
              "steps": ("1", "time steps"), "dt": ("s", "time step"), "repeats": ("1", "timed calls"),
              "rebuilds": ("1", "neighbour-list rebuilds in the run"),
+             "reallocations": ("1", "neighbour-buffer re-allocations (x1.5) before the timed run"),
+             "overflow_s": ("s", "wall time of the rollouts that overflowed and were run again (not in wall_s)"),
              "front_mean": ("1", "dam break: mean front error (shift fitted)"),
              "front_max": ("1", "dam break: max front error"), "front_shift": ("1", "dam break: fitted shift in T"),
              "impact_tau": ("1", "Buchner: impact time tau"), "impact_error": ("1", "Buchner: impact time error"),
@@ -640,13 +649,16 @@ def cases_rank(ds, i) -> str:
     res = sorted({int(ds["resolution"].values[j]) for j in _case_rows(ds, case)
                   if ds["setting"].values[j] == "baseline"})
     k = res.index(int(ds["resolution"].values[i]))
-    names = {1: ["only"], 2: ["coarse", "fine"], 3: ["coarse", "middle", "fine"],
-             4: ["coarse", "middle", "fine", "finest"]}.get(len(res))
+    names = LADDER_NAMES.get(len(res))
     return names[k] if names else f"#{k + 1}"
 
 
-# the order of :func:`cases_rank`'s names in the summary table
-RANK_NAMES = ("only", "coarse", "middle", "fine", "finest")
+# the names of the rungs of a ladder of 1-4 resolutions (longer ladders are numbered)
+LADDER_NAMES = {1: ("only",), 2: ("coarse", "fine"), 3: ("coarse", "middle", "fine"),
+                4: ("coarse", "middle", "fine", "finest")}
+# their order in the summary table: by name, so that a 2-rung ladder's "fine" shares a row with
+# a 3-rung ladder's "fine" (every shorter ladder's names are an ordered subset of the longest's)
+RANK_NAMES = LADDER_NAMES[1] + LADDER_NAMES[max(LADDER_NAMES)]
 
 
 def sweep(specs: list[RunSpec], repeats: int = 3, time_budget_s: float = 20.0, log=print,

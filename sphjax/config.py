@@ -366,10 +366,16 @@ class Solver(_Model):
     frame_interval: float = Field(gt=0, description="time between saved frames, s")
     dt_factor: float = Field(0.25, gt=0, le=0.4, description="C in dt = C h / (c0 + v_max)")
     dt: Optional[float] = Field(None, gt=0)
-    checkpoint: Union[bool, Literal["nested", "frames", "steps"]] = Field(True, description=(
-        "reverse-mode rematerialisation: true (= nested) checkpoints each frame and each step, "
-        "frames only each frame, steps only each step, false nothing (Simulation.frame_fn)"))
+    checkpoint: Union[bool, Literal["nested", "frames", "steps", "none"]] = Field("nested", description=(
+        "reverse-mode rematerialisation: nested (or true) checkpoints each frame and each step, "
+        "frames only each frame, steps only each step, none (or false) nothing (Simulation.frame_fn)"))
     chunk_frames: int = Field(5, ge=1)
+
+    @field_validator("checkpoint")
+    @classmethod
+    def _checkpoint_policy(cls, v):
+        """true / false are spelled nested / none from here on."""
+        return {True: "nested", False: "none"}.get(v, v) if isinstance(v, bool) else v
 
 
 class Wavemaker(_Model):

@@ -267,9 +267,25 @@ def surface_elevation(positions: np.ndarray, spacing: float, x: np.ndarray, leve
         if bounds is not None:
             px = np.concatenate([px, 2 * bounds[0] - px, 2 * bounds[1] - px])
             vk = np.concatenate([vk, vk, vk])
-        g = np.exp(-0.5 * ((x[:, None] - px[None, :]) / sigma) ** 2) / (np.sqrt(2 * np.pi) * sigma)
-        out[k] = g @ vk + floor - level
+        out[k] = _gaussian_sum(x, px, vk, sigma) + floor - level
     return out[0] if single else out
+
+
+def _gaussian_sum(x, px, w, sigma, reach: float = 7.0, chunk: int = 512):
+    """sum_j w_j G_sigma(x - px_j) for each x, with the Gaussian cut at ``reach`` sigma
+    (relative error below 1e-10): the particles are sorted once and each chunk of ``chunk``
+    points sums over the particles within reach only, so memory stays ~ chunk x (particles
+    within reach) instead of len(x) x len(px) (12 GB for a 46k-particle channel)."""
+    order = np.argsort(px)
+    px, w = px[order], w[order]
+    res = np.empty(x.size)
+    norm = 1.0 / (np.sqrt(2 * np.pi) * sigma)
+    for a in range(0, x.size, chunk):
+        xs = x[a:a + chunk]
+        lo, hi = np.searchsorted(px, [xs.min() - reach * sigma, xs.max() + reach * sigma])
+        g = np.exp(-0.5 * ((xs[:, None] - px[None, lo:hi]) / sigma) ** 2)
+        res[a:a + chunk] = norm * (g @ w[lo:hi])
+    return res
 
 
 def wave_crest(positions: np.ndarray, spacing: float, x: np.ndarray, level: float, floor: float = 0.0,

@@ -386,7 +386,8 @@ class Simulation:
         neighbour rebuild inside the steps).
 
         ``solver.checkpoint`` sets what reverse mode rematerialises (measured costs:
-        README, "What a gradient costs").  ``true`` (= ``nested``): the frame and each
+        README, "What a gradient costs"; the config spells ``true`` / ``false`` as ``nested`` /
+        ``none``).  ``nested``: the frame and each
         step inside it, so the backward pass stores one carry per frame plus, while it
         replays a frame, one carry per step of that frame, instead of every intermediate
         of every step; each step runs three times forward (rollout, frame replay, step
@@ -394,11 +395,11 @@ class Simulation:
         the whole rollout is stored (memory grows with the step count) and each step runs
         forward twice.  ``frames``: the frame only, so a replayed frame keeps its steps'
         intermediates (memory grows with steps_per_frame x the step's residuals).
-        ``false``: nothing (every intermediate of every step is stored).
+        ``none``: nothing (every intermediate of every step is stored).
         """
         s = self.scene
         ckpt = s.config.solver.checkpoint
-        step = jax.checkpoint(self.step_fn) if ckpt in (True, "nested", "steps") else self.step_fn
+        step = jax.checkpoint(self.step_fn) if ckpt in ("nested", "steps") else self.step_fn
 
         def steps(carry):
             def body(c, _):
@@ -408,7 +409,7 @@ class Simulation:
             (st, nb), recs = jax.lax.scan(body, carry, None, length=s.steps_per_frame)
             return st, nb, recs
 
-        run = jax.checkpoint(steps) if ckpt in (True, "nested", "frames") else steps
+        run = jax.checkpoint(steps) if ckpt in ("nested", "frames") else steps
         state, nbrs, recs = run((state, nbrs))
         return state, nbrs, recs
 

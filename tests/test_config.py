@@ -72,6 +72,16 @@ def test_overrides_are_typed_and_nested():
         apply_overrides(raw, ["solver.dt_factor"])
 
 
+def test_checkpoint_policy_spellings():
+    """solver.checkpoint true / false are the policies nested / none; others are refused by name."""
+    for given, policy in (("true", "nested"), ("false", "none"), ("steps", "steps"), ("none", "none")):
+        conf = sphjax.parse_config(apply_overrides(dam_break_dict(), [f"solver.checkpoint={given}"]))
+        assert conf.solver.checkpoint == policy
+    assert sphjax.parse_config(dam_break_dict()).solver.checkpoint == "nested"
+    with pytest.raises(ConfigError, match=r"solver\.checkpoint"):
+        sphjax.parse_config(apply_overrides(dam_break_dict(), ["solver.checkpoint=every"]))
+
+
 def test_console_script_exit_code(tmp_path):
     raw = dam_break_dict()
     raw["effects"].append("magic")

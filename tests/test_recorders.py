@@ -43,3 +43,25 @@ def test_probe_hydrostatic_wall_value():
     got = probe_pressure(frames, [0.0, 0.2 * depth], H, mass=rho * DX**2)[0]
     # linear in y, so the vertical first moment cancels; the wall (x = 0) does not bias p(y)
     np.testing.assert_allclose(got, rho * g * 0.8 * depth, rtol=1e-3)
+
+
+def test_surface_elevation_of_a_lattice_wave_is_its_smoothed_profile():
+    """A square lattice under eta(x) = A cos(kx) (each column's particles holding dx^2) reads
+    back as eta smoothed by the Gaussian, A exp(-(k sigma)^2 / 2) cos(kx), within the
+    lattice's staircase error; the Gaussian's cut-off at 7 sigma (chunked sum) matches the
+    dense sum to round-off."""
+    from sphjax.recorders import _gaussian_sum, surface_elevation
+    dx, depth, amp, length = 0.01, 0.5, 0.05, 4.0
+    k = 2 * np.pi / length
+    xs = np.arange(0.5 * dx, length, dx)
+    cols = [np.column_stack([np.full(n, xi), (np.arange(n) + 0.5) * dx])
+            for xi in xs for n in [int(round((depth + amp * np.cos(k * xi)) / dx))]]
+    pos = np.concatenate(cols)
+    x = np.linspace(0.0, length, 401)
+    sigma = 8 * dx
+    eta = surface_elevation(pos, dx, x, depth, bounds=(0.0, length))
+    expected = amp * np.exp(-0.5 * (k * sigma) ** 2) * np.cos(k * x)
+    assert np.max(np.abs(eta - expected)) < 0.05 * amp
+    w = np.random.default_rng(1).uniform(0.5, 1.5, pos.shape[0])
+    dense = np.exp(-0.5 * ((x[:, None] - pos[None, :, 0]) / sigma) ** 2) @ w / (np.sqrt(2 * np.pi) * sigma)
+    np.testing.assert_allclose(_gaussian_sum(x, pos[:, 0], w, sigma, chunk=37), dense, rtol=1e-9, atol=1e-12)

@@ -14,6 +14,7 @@ Prints each criterion for both and whether it passes; writes a PNG of both signa
 against the data to experiments/validation/out/.
 
 Usage:  python experiments/validation/dam_break_buchner.py [--resolution 40 80] [--t-end 5]
+                                                           [--kernel quintic_spline]
 """
 from __future__ import annotations
 
@@ -52,8 +53,8 @@ def buchner_scene(resolution: int, t_end_tau: float, frame_tau: float = 0.01, **
     return sphjax.build_scene(sphjax.parse_config(raw, source="buchner_scene"))
 
 
-def run_case(resolution: int, t_end_tau: float):
-    scene = buchner_scene(resolution, t_end_tau)
+def run_case(resolution: int, t_end_tau: float, kernel: str | None = None):
+    scene = buchner_scene(resolution, t_end_tau, **({"kernels": {"default": kernel}} if kernel else {}))
     print(f"H/dx = {resolution}: {scene.n_particles} particles, dt = {scene.dt:.3g} s, "
           f"{scene.n_frames} frames x {scene.steps_per_frame} steps", flush=True)
     t0 = time.perf_counter()
@@ -95,12 +96,13 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, nargs="+", default=[40, 80], help="H/dx values")
     ap.add_argument("--t-end", type=float, default=4.3, help="end time in tau = t sqrt(g/H)")
+    ap.add_argument("--kernel", default=None, help="kernels.default instead of buchner_config's wendland_c2")
     args = ap.parse_args(argv)
     _, ref = read_reference(DATA)
     OUT.mkdir(parents=True, exist_ok=True)
     cases = []
     for res in args.resolution:
-        c = run_case(res, args.t_end)
+        c = run_case(res, args.t_end, args.kernel)
         cases.append(c)
         print(f"H/dx = {res} ({c['particles']} particles, {c['wall_s']:.0f} s wall, "
               f"{c['steps_per_s'] / 1e6:.2f} M particle-steps/s)")

@@ -16,7 +16,8 @@ run-up series is in ../shared/refdata, so only the laws are compared.
 
 Usage:  python experiments/validation/solitary_wave.py [--resolutions 20 40] [--dt-factor C]
                                                          [--no-runup | --runup-only] [--runup-resolutions 10 20 30] [--runup-t-end 5]
-                                                         [--plot-only]
+                                                         [--plot-only] [--set KEY=VALUE ...]
+(``--set`` overrides both scenes' configs, as ``sphjax run --set`` does.)
 """
 from __future__ import annotations
 
@@ -39,10 +40,11 @@ BEACH_DEPTH, BEACH_HEIGHT, COT_BETA = 0.1, 0.03, 19.85   # tsunami_beach_2d.yaml
 RUNUP_T_END = 5.0        # s: past the maximum run-up (the tip still climbs at the config's 3.2 s)
 
 
-def solitary_case(d_over_dx: int, dt_factor: float | None = None):
+def solitary_case(d_over_dx: int, dt_factor: float | None = None, extra: list[str] = ()):
     """Run the flat-bed wave at d/dx; return the measured numbers and the crest series."""
     dx = DEPTH / d_over_dx
-    overrides = [f"particles.spacing={dx!r}"] + ([f"solver.dt_factor={dt_factor!r}"] if dt_factor else [])
+    overrides = ([f"particles.spacing={dx!r}"] + ([f"solver.dt_factor={dt_factor!r}"] if dt_factor else [])
+                 + list(extra))
     scene = sphjax.load_scene(ROOT / "configs" / "solitary_wave_2d.yaml", overrides)
     print(f"d/dx = {d_over_dx}: {scene.n_particles} particles, "
           f"{scene.n_frames * scene.steps_per_frame} steps", flush=True)
@@ -58,13 +60,14 @@ def solitary_case(d_over_dx: int, dt_factor: float | None = None):
             "error": result.error, "t": t, "xc": xc, "hc": hc}
 
 
-def runup_case(d_over_dx: int = 10, t_end: float = RUNUP_T_END):
+def runup_case(d_over_dx: int = 10, t_end: float = RUNUP_T_END, extra: list[str] = ()):
     """Run tsunami_beach_2d.yaml at d/dx (the config's own is 10) to ``t_end`` (the config
     stops at 3.2 s, while the tip is still climbing); return the tip series and the maximum
     run-up R/d."""
     overrides = [f"solver.t_end={t_end!r}"]
     if d_over_dx != 10:
         overrides.append(f"particles.spacing={BEACH_DEPTH / d_over_dx!r}")
+    overrides += list(extra)
     scene = sphjax.load_scene(ROOT / "configs" / "tsunami_beach_2d.yaml", overrides)
     print(f"run-up, d/dx = {d_over_dx}: {scene.n_particles} particles, "
           f"{scene.n_frames * scene.steps_per_frame} steps", flush=True)
@@ -136,6 +139,8 @@ def main(argv=None):
     ap.add_argument("--runup-t-end", type=float, default=RUNUP_T_END, help="end time of the run-up runs, s")
     ap.add_argument("--plot-only", action="store_true",
                     help="redraw the run-up figure from the runs saved in out/runup_d*.npz")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="config override for both scenes, e.g. kernels.default=wendland_c2 (repeatable)")
     args = ap.parse_args(argv)
     if args.plot_only:
         runs = [dict(np.load(f)) for f in sorted(OUT.glob("runup_d*.npz"), key=lambda f: int(f.stem[7:]))]
@@ -143,7 +148,7 @@ def main(argv=None):
         for r in runs:
             print(f"d/dx = {int(r['d_over_dx'])}: R/d = {float(r['R_over_d']):.3f}")
         return
-    rows = [] if args.runup_only else [solitary_case(n, args.dt_factor) for n in args.resolutions]
+    rows = [] if args.runup_only else [solitary_case(n, args.dt_factor, args.set) for n in args.resolutions]
     print(f"\n{'d/dx':>5} {'particles':>9} {'travel/d':>8} {'c [m/s]':>8} {'c err':>7} {'amp change':>10} "
           f"{'wall [s]':>8}")
     for r in rows:
@@ -151,7 +156,7 @@ def main(argv=None):
               f"{r['amp']:>+10.2%} {r['wall']:>8.0f}" + (f"  STOPPED: {r['error']}" if r["error"] else ""))
     print(f"exact c = sqrt(g (d + H)) = {solitary_celerity(HEIGHT, DEPTH):.4f} m/s; criteria |c err| < 3 %, "
           "amplitude loss < 10 %")
-    runup = None if args.no_runup else [runup_case(n, args.runup_t_end) for n in args.runup_resolutions]
+    runup = None if args.no_runup else [runup_case(n, args.runup_t_end, args.set) for n in args.runup_resolutions]
     if runup is not None:
         hd = BEACH_HEIGHT / BEACH_DEPTH
         print(f"\nrun-up, tsunami_beach_2d (H/d = {hd:g}, 1:{COT_BETA}); Synolakis breaking law "

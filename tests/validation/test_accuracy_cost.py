@@ -66,6 +66,22 @@ def test_summary_table_of_a_four_rung_ladder():
     assert table[-1].rstrip(" |").endswith("n/a")
 
 
+def test_a_two_rung_fine_shares_the_three_rung_fine_row():
+    """Rungs are matched by name, so a two-rung ladder's fine run sits on the fine row of a
+    three-rung ladder (and the names of every ladder length sort in ladder order)."""
+    for names in ac.LADDER_NAMES.values():
+        assert sorted(names, key=ac.RANK_NAMES.index) == list(names)
+    rows = [{"case": "dam_break", "setting": "baseline", "resolution": r, "ladder": True, "error": 1.0 / r,
+             "wall_s": 0.01 * r, "cpu_s": 0.02 * r, "dtype": "float32", "message": ""} for r in (10, 20, 40)]
+    rows += [{"case": "hydrostatic", "setting": "baseline", "resolution": r, "ladder": True, "error": 0.01,
+              "wall_s": 0.01 * r, "cpu_s": 0.02 * r, "dtype": "float32", "message": ""} for r in (10, 40)]
+    table = ac.summary_markdown(ac.to_dataset(rows)).splitlines()
+    assert [line.split(" | ")[0].lstrip("| ") for line in table[2:]] == [
+        f"baseline, {r} resolution" for r in ("coarse", "middle", "fine")]
+    assert table[3].rstrip(" |").endswith("n/a")                  # no middle rung for the tank
+    assert "40: 0.01 / 0.4 s (0.8)" in table[4]
+
+
 def test_pareto_front():
     wall = [1.0, 2.0, 3.0, 0.5, np.nan]
     err = [0.1, 0.05, 0.2, 0.3, 0.01]
@@ -81,3 +97,23 @@ def test_plan_varies_one_choice_at_a_time():
     assert ladders == list(ac.CASES["hydrostatic"].ladder)
     assert [s.setting for s in specs][-2:] == ["float64", "float64"]      # x64 runs last
     assert ac.scene_for(ac.RunSpec("taylor_green", "laminar", 16)) is None  # its viscosity is the physics
+
+
+def test_a_rung_that_overflows_is_rerun_and_says_so(monkeypatch):
+    """timed_run re-allocates an overflowing neighbour buffer and runs the rung again from
+    t = 0: the row records the re-allocation and the time lost, and the frames equal those
+    of a run that never overflowed."""
+    import sphjax
+    from sphjax.simulate import Simulation
+
+    from conftest import dam_break_dict
+    scene = sphjax.build_scene(sphjax.parse_config(dam_break_dict(spacing=0.008, t_end=0.04)))
+    plain, stats = ac.timed_run(scene, repeats=1, time_budget_s=0.0)
+    assert stats["reallocations"] == 0 and stats["overflow_s"] == 0.0
+    init = Simulation.init
+    monkeypatch.setattr(Simulation, "init", lambda self, params=None, capacity_factor=None:
+                        init(self, params, capacity_factor=0.3))          # far too small a buffer
+    frames, stats = ac.timed_run(scene, repeats=1, time_budget_s=0.0)
+    assert stats["error"] is None
+    assert stats["reallocations"] >= 1 and stats["overflow_s"] > 0.0
+    np.testing.assert_allclose(frames["position"], plain["position"], atol=1e-6)

@@ -1,14 +1,16 @@
-"""Solitary wave on a flat bed (issue 3): configs/solitary_wave_2d.yaml, H/d = 0.1, at the
-modest resolution d/dx = 14 (dt_factor 0.3, ~90 s on one core), run while the crest travels 10 d.
+"""Solitary wave on a flat bed (issue 3): configs/solitary_wave_2d.yaml as shipped, H/d = 0.1 at
+d/dx = 20 (11,490 particles, quintic spline), run while the crest travels 10 d.
 
 How it is measured: the surface elevation is the particles' volume per unit length,
 Gaussian-smoothed over 8 dx (sphjax.recorders.surface_elevation), and the crest is the
 vertex of a parabola fitted within 8 dx of its maximum (recorders.wave_crest).  The
 celerity is the least-squares slope of x_crest(t) over all frames; the amplitude change
 compares the last crest height with the first, both measured the same way.
-Measured (2026-12-12, experiments/validation/solitary_wave.py --dt-factor 0.3): d/dx = 14
-(this test): celerity +2.1 % of sqrt(g (d + H)), amplitude -5.4 % over 10.0 d of travel;
-d/dx = 20: +1.8 %, -9.1 %.
+Measured (2026-12-18, this configuration): celerity +0.06 % of sqrt(g (d + H)), amplitude
+-0.25 % over 10 d of travel.  With the Wendland C2 kernel the config had before (support
+2.6 dx) the crest decayed and the front flattened into a shelf: -5.3 % at d/dx = 14 and
+-10.5 % at 20, which is why this test ran at 14 until then.  The amplitude bound below is
+tighter than the issue's 10 %, so that such a regression shows.
 """
 from __future__ import annotations
 
@@ -24,8 +26,8 @@ from sphjax.waves import solitary_celerity, solitary_surface
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "solitary_wave_2d.yaml"
 DEPTH, HEIGHT, CREST, LENGTH = 0.1, 0.01, 0.9, 2.8     # m, as in the config
-SPACING = DEPTH / 14
-OVERRIDES = [f"particles.spacing={SPACING!r}", "solver.dt_factor=0.3"]
+SPACING = DEPTH / 20                                   # as in the config
+OVERRIDES: list[str] = []
 
 pytestmark = pytest.mark.slow
 
@@ -33,6 +35,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def wave():
     scene = sphjax.load_scene(CONFIG, OVERRIDES)
+    assert scene.spacing == pytest.approx(SPACING)
     result = sphjax.run(scene)
     x = np.arange(0.0, LENGTH, 0.25 * SPACING)
     xc, hc = wave_crest(result.frames["position"], SPACING, x, DEPTH, bounds=(0.0, LENGTH))
@@ -66,5 +69,5 @@ def test_celerity_matches_sqrt_g_d_plus_h(wave):
 def test_amplitude_is_preserved(wave):
     _, result, _, hc = wave
     change = hc[-1] / hc[0] - 1
-    assert -0.10 < change < 0.02, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
+    assert -0.05 < change < 0.02, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
     assert np.all(result.frames["status"] == 0) and result.error is None
