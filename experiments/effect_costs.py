@@ -12,7 +12,11 @@ Two scenes:
   (target <= 1.10).
 
     python experiments/effect_costs.py [--particles 20000] [--repeats 7] [--steps 100]
-        [--json experiments/out/effect_costs.json]
+        [--only dam_break|beach] [--json experiments/out/effect_costs.json]
+
+The recording overhead is printed two ways: the ratio of the two medians, and the median
+(with quartiles) of the ratios of each interleaved pair of calls, which cancels the slow
+drifts of a shared machine that hit both calls of a pair alike.
 
 Each variant is compiled ahead of time (a ``lax.scan`` of ``--steps`` steps); compile time
 is not in the figures.
@@ -68,14 +72,17 @@ def _compiled(scene, steps):
     return lambda: jax.block_until_ready(fn(params, state, nbrs))
 
 
-def measure(runners: dict, repeats: int, steps: int) -> dict:
-    """name -> median step time (s), interleaved so that machine noise hits all alike."""
+def measure(runners: dict, repeats: int, steps: int, samples: dict | None = None) -> dict:
+    """name -> median step time (s), interleaved so that machine noise hits all alike;
+    ``samples``, if given, receives every call's step time (name -> list)."""
     times = {name: [] for name in runners}
     for _ in range(repeats):
         for name, fn in runners.items():
             t0 = time.perf_counter()
             fn()
             times[name].append((time.perf_counter() - t0) / steps)
+    if samples is not None:
+        samples.update(times)
     return {name: statistics.median(v) for name, v in times.items()}
 
 
@@ -92,9 +99,21 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--steps", type=int, default=100, help="steps per timed call")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--only", choices=("dam_break", "beach"), default=None,
+                    help="run one of the two scenes (beach: the recording overhead alone)")
     args = ap.parse_args(argv)
     results = {}
+    if args.only != "beach":
+        results["dam_break"] = dam_break_table(args)
+    if args.only != "dam_break":
+        results.update(beach_overhead(args))
+    results["environment"] = __import__("sphjax.bench", fromlist=["environment"]).environment()
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=2))
 
+
+def dam_break_table(args) -> dict:
     runners, n_dam = {}, None
     for name, (effects, extra) in dam_break_variants().items():
         overrides = [f"effects=[{', '.join(effects)}]"] + extra
@@ -104,11 +123,14 @@ def main(argv=None):
         n_dam = scene.n_particles
         runners[name] = _compiled(scene, args.steps)
     med = measure(runners, args.repeats, args.steps)
-    results["dam_break"] = {"particles": n_dam, "step_s": med}
     print(table(f"2D dam break, {n_dam} particles, float32, median of {args.repeats} calls of {args.steps} steps",
                 med, "all five (reference)"))
     print()
+    return {"particles": n_dam, "step_s": med}
 
+
+def beach_overhead(args) -> dict:
+    results = {}
     path = ROOT / "configs" / "tsunami_beach_2d.yaml"
     base = sphjax.load_scene(path)
     effects = list(base.config.effects)
@@ -117,17 +139,20 @@ def main(argv=None):
                       "+ impulse (shore-impulse record)": effects + ["impulse"]}.items():
         scene = sphjax.load_scene(path, [f"effects=[{', '.join(eff)}]"])
         runners[name] = _compiled(scene, args.steps)
-    med = measure(runners, args.repeats, args.steps)
+    samples = {}
+    med = measure(runners, args.repeats, args.steps, samples)
     results["tsunami_beach_2d"] = {"particles": base.n_particles, "step_s": med}
     print(table(f"2D tsunami on the Synolakis beach, {base.n_particles} particles, float32, "
                 f"median of {args.repeats} calls of {args.steps} steps", med, "tsunami_beach_2d as configured"))
     ratio = med["+ impulse (shore-impulse record)"] / med["tsunami_beach_2d as configured"]
-    print(f"\nrecording overhead (impulse on / off, tsunami_beach_2d): {ratio:.3f}")
+    pairs = sorted(a / b for a, b in zip(samples["+ impulse (shore-impulse record)"],
+                                         samples["tsunami_beach_2d as configured"]))
+    q = statistics.quantiles(pairs, n=4) if len(pairs) > 1 else [pairs[0]] * 3
+    print(f"\nrecording overhead (impulse on / off, tsunami_beach_2d): {ratio:.3f} (ratio of medians); "
+          f"paired: median {q[1]:.3f}, quartiles {q[0]:.3f}-{q[2]:.3f} over {len(pairs)} pairs")
     results["recording_overhead"] = ratio
-    results["environment"] = __import__("sphjax.bench", fromlist=["environment"]).environment()
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=2))
+    results["recording_overhead_paired"] = {"median": q[1], "q1": q[0], "q3": q[2], "pairs": len(pairs)}
+    return results
 
 
 if __name__ == "__main__":
