@@ -3,13 +3,13 @@ paddle motion, a paddle that follows a time series from a file, the moving wall 
 particle crosses, and a solitary wave made by the paddle.
 
 The Goring wave (test_goring_paddle_makes_the_solitary_wave) runs the shipped config at
-d/dx = 15, dt_factor 0.3 (~100 s on 2 cores).  Measured 2026-12-12, crest fitted while it runs
-from 6 d to 10 d: celerity -0.0 % of sqrt(g (d + H)) (+2.7 % with artificial viscosity
-alpha = 0.01), crest height 0.85 H (0.83-0.86 over the window), largest elevation at a gauge
-8 d out 0.83 H.  At d/dx = 20: celerity +0.5 %, crest height 0.89 H.  The wave is only 1.5
-particles high at d/dx = 15; its height converges with resolution (viscosity is not the cause:
-alpha = 0.01 gives the same 0.85 H).  Near the paddle, before 6 d, the forming crest runs ahead
-of Goring's x = c t - x0 by ~4 cm and a crest tracked from 3 d reads 5-10 % fast.
+d/dx = 15, dt_factor 0.3 (~40 s on 2 cores).  Measured 2026-12-18 (quintic spline), crest
+fitted while it runs from 6 d to 10 d: celerity -0.4 % of sqrt(g (d + H)), crest height
+0.983 H (0.980-0.984 over the window), largest elevation at a gauge 8 d out 0.982 H.  With the
+Wendland C2 kernel the config had until then (2026-12-12): celerity -0.0 %, crest height 0.85 H,
+gauge 0.83 H (0.89 H at d/dx = 20), the same loss as the flat-bed solitary wave's
+(configs/solitary_wave_2d.yaml).  Near the paddle, before 6 d, the forming crest ran ahead of
+Goring's x = c t - x0 by ~4 cm and a crest tracked from 3 d read 5-10 % fast (not re-measured).
 """
 from __future__ import annotations
 
@@ -170,6 +170,6 @@ def test_goring_paddle_makes_the_solitary_wave(goring_wave):
           f"(range {fits[sel, 0].min() / HEIGHT:.3f}-{fits[sel, 0].max() / HEIGHT:.3f}), "
           f"gauge at 8 d: {gauge_peak:.3f} H")
     assert abs(c / c_exact - 1) < 0.05, f"celerity {c:.4f} vs {c_exact:.4f} m/s"
-    # at H/dx = 1.5 the wave comes out 15 % low (11 % at d/dx = 20): see the module docstring
-    assert 0.80 < amplitude < 1.05
-    assert 0.78 < gauge_peak < 1.05
+    # with Wendland C2 at h = 1.3 dx the wave came out 15 % low: see the module docstring
+    assert 0.93 < amplitude < 1.05
+    assert 0.92 < gauge_peak < 1.05
