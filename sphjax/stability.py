@@ -429,6 +429,80 @@ def gradient_growth(scene: Scene, steps_per_frame: int = 250, n_frames: int = 8)
     return steps_per_frame * np.arange(1, n_frames + 1), norms, np.asarray(cx), seconds
 
 
+def contact_step(scene: Scene, body: str, max_steps: int, every: int = 10, capacity: float = 3.0) -> int:
+    """The last step, a multiple of ``every``, before any fluid particle comes within the
+    kernel support of wall body ``body`` (a forward run of up to ``max_steps`` steps).
+
+    Until then no wall term of that body acts on the fluid (the ghost sums vanish beyond the
+    support, and so do their derivatives), so every derivative with respect to the body's
+    parameters is exactly zero at that step.  Raises ValueError if the fluid never comes near."""
+    names = [b.name for b in scene.walls]
+    if body not in names:
+        raise ValueError(f"contact_step: no wall body {body!r} in the scene (bodies: {names})")
+    k_body = names.index(body)
+    sim = build(dataclasses.replace(scene, steps_per_frame=every))
+    params, state, nbrs = sim.init(capacity_factor=capacity)
+    n_frames = max_steps // every
+
+    def closest(p, s, n):
+        _, nb, frames = sim.rollout_fn(p, s, n, n_frames)
+        d = jax.vmap(lambda x: jnp.min(sim.walls_fn(p, x)[0][:, k_body]))(frames["position"])
+        return d, nb.overflow, frames["status"]
+
+    d, overflow, status = sim.jit(closest)(params, state, nbrs)
+    assert not bool(overflow) and np.all(np.asarray(status) == 0), Status.describe(int(np.asarray(status)[-1]))
+    near = np.nonzero(np.asarray(d) < scene.cutoff)[0]
+    if near.size == 0:
+        raise ValueError(f"contact_step: the fluid never comes within {scene.cutoff:g} m of {body!r} "
+                         f"in {max_steps} steps")
+    return every * int(near[0])          # frame k ends at step every * (k + 1); the one before is clean
+
+
+def contact_gradient_growth(scene: Scene, body: str, total_steps: int = 2000, n_frames: int = 8,
+                            capacity: float = 3.0, steps_after: int | None = None):
+    """Reverse-mode gradients of the fluid's x-centroid with respect to every param, as a
+    function of the time since the fluid reached wall body ``body``.
+
+    The rollout runs forward (no gradient: every derivative with respect to ``body`` is zero
+    until then) to :func:`contact_step` n_c, and from there ``total_steps - n_c`` steps
+    differentiably in ``n_frames`` equal frames (``jax.jacrev`` of the per-frame centroids
+    through the checkpointed ``rollout_fn``); with ``steps_after``, ``steps_after`` steps
+    from n_c instead (the contact is searched for within ``total_steps``).  A parameter that starts acting at n_c is judged
+    by growth in the elapsed steps n - n_c, as gravity, acting from step 0, is judged in n.
+
+    Returns:
+      (n_c, elapsed steps (K,), {leaf path: (K,) gradient norms}, seconds).
+    """
+    t0 = time.perf_counter()
+    n_c = contact_step(scene, body, total_steps, capacity=capacity)
+    per_frame = ((total_steps - n_c) if steps_after is None else steps_after) // n_frames
+    if per_frame < 1:
+        raise ValueError(f"contact_gradient_growth: contact at step {n_c} leaves no room for {n_frames} frames "
+                         f"before step {total_steps}")
+    params = scene.initial_params()
+    if n_c > 0:
+        pre = build(dataclasses.replace(scene, steps_per_frame=n_c))
+        _, state, nbrs = pre.init(capacity_factor=capacity)
+        state, nbrs, _ = pre.jit(lambda p, s, n: pre.rollout_fn(p, s, n, 1))(params, state, nbrs)
+        if bool(nbrs.overflow):
+            raise RuntimeError("contact_gradient_growth: neighbour overflow before contact; raise capacity")
+    sim = build(dataclasses.replace(scene, steps_per_frame=per_frame))
+    if n_c == 0:
+        _, state, nbrs = sim.init(capacity_factor=capacity)
+
+    def centroids(p):
+        _, nb, frames = sim.rollout_fn(p, state, nbrs, n_frames)
+        cx = jnp.mean(frames["position"][:, :, 0], axis=1)
+        return cx, (frames["status"], nb.overflow)
+
+    jac, (status, overflow) = sim.jit(jax.jacrev(centroids, has_aux=True))(params)
+    jax.block_until_ready(jac)
+    assert not bool(overflow) and np.all(np.asarray(status) == 0), Status.describe(int(np.asarray(status)[-1]))
+    norms = {jax.tree_util.keystr(path): np.linalg.norm(np.asarray(leaf, float).reshape(n_frames, -1), axis=1)
+             for path, leaf in jax.tree_util.tree_leaves_with_path(jac)}
+    return n_c, per_frame * np.arange(1, n_frames + 1), norms, time.perf_counter() - t0
+
+
 # ------------------------------------------------------------------ case measurements
 def surface_span(position: np.ndarray, spacing: float, lower_x: float, upper_x: float) -> np.ndarray:
     """How far the free surface is from flat, per frame, (T,) m.

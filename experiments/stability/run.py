@@ -8,7 +8,7 @@ The CI versions (tests/stability/) run the same scenes, from sphjax/stability.py
   thin_breakwater   a/dx = 10, tau = 8               a/dx = 40, tau = 8
   box_corner_3d     a/dx = 6, tau = 6                a/dx = 20, tau = 6
   jet               dx = 4 mm, 30 ms, 0.9 dt_limit   dx = 1 mm, 30 ms, 0.9 dt_limit
-  gradients         a/dx = 10, 2,000 steps           a/dx = 20, 2,000 steps
+  gradients         a/dx = 10, 2,000 steps           a/dx = 20, 2,000 steps (obstacle: 2,000 after contact)
 The float32 run of 100k steps is experiments/stability/float32_long.py.
 
 Usage:  python experiments/stability/run.py [CASE ...] [--ci]   (--ci: the CI sizes)
@@ -95,6 +95,16 @@ def run_gradients(ci: bool):
     g = norms["['gravity']"]
     print("   gravity-gradient growth per doubling (bound 8):",
           ", ".join(f"{g[2 * k - 1] / g[k - 1]:.3g}" for k in (1, 2, 4)))
+    # the obstacle acts from the bore's arrival: judged in the steps since then (2,000 of them
+    # at full size, where the bore arrives later in steps; to step 2,000 in CI, as the test)
+    n_c, elapsed, norms, seconds = st.contact_gradient_growth(
+        st.obstacle_dam_break(a_dx=a_dx), "obstacle", 2000 if ci else 4000, 8, steps_after=None if ci else 2000)
+    print(f"== obstacle gradients: contact at step {n_c}, {seconds:.1f} s with compile; "
+          f"steps since contact {elapsed.tolist()}")
+    for name, v in norms.items():
+        if "obstacle" in name:
+            print(f"   |d cx / d {name}|: " + ", ".join(f"{x:.4g}" for x in v)
+                  + f"; growth per doubling (bound 8): {v[3] / v[1]:.3g}, {v[7] / v[3]:.3g}")
 
 
 def main():

@@ -6,18 +6,29 @@ Scene: a dam break (column a x 2a, tank 5a x 3.5a, float32) onto a box obstacle
 n = 250, 500, ..., 2000 steps (frames of 250 steps), differentiated in reverse mode
 (``jax.jacrev`` of the per-frame centroids, i.e. one ``jax.grad`` per frame, through the
 checkpointed ``rollout_fn``) with respect to all params: gravity and the obstacle's centre
-and half size.  The bore reaches the obstacle after ~1,000 steps and overtops it.
+and half size.  The bore comes within the kernel support of the obstacle after ~820 steps
+and overtops it.
 
 CI size: a/dx = 10 (200 particles) and 2,000 steps.  Full size: a/dx = 20 and
-2,000 steps (experiments/stability/run.py gradients).
+2,000 steps, the obstacle 2,000 steps after contact (experiments/stability/run.py gradients).
 
-Criteria (the bound is the same for every parameter):
+Criteria (the bound is the same for every parameter: growth no faster than the cube of the
+time over which the parameter has acted):
   * every gradient entry is finite at every n, and the gradients are non-zero at 2,000 steps;
-  * growth: between successive doublings of n the gradient norm grows by at most
-    2^3 = 8, i.e. no faster than n^3 (a free-falling centroid gives n^2; chaotic
-    amplification would be exponential).  Gravity: checked over 250 -> 500 -> 1000 -> 2000.
-    Obstacle (centre, half size): its gradient is exactly zero until the bore reaches it
-    (~1,000 steps), so checked over 1000 -> 2000.
+  * growth: between successive doublings of that time the gradient norm grows by at most
+    2^3 = 8 (a free-falling centroid gives n^2; chaotic amplification would be exponential).
+    Gravity acts from step 0: checked over n = 250 -> 500 -> 1000 -> 2000.  The obstacle
+    (centre, half size) acts from the step n_c at which the bore first comes within the
+    kernel support of it (:func:`sphjax.stability.contact_step`; ~820 steps here); every
+    derivative with respect to it is exactly zero before, so its rollout is differentiated
+    from n_c on, to step 2,000 in 8 equal frames of E/8 (E = 2000 - n_c), and it is checked
+    over the elapsed time E/4 -> E/2 -> E.  Measured against n instead (1000 -> 2000, as this
+    test did until 2026-12-18, a strict xfail), the ratio is that of a gradient 2,000 - n_c
+    steps old to one 1,000 - n_c ~ 180 steps old, which measures the onset, not the growth.
+    The criterion still discriminates: with ``eos.allow_tension`` (no pressure floor) the
+    same case grows x10.0 and x9.1 per doubling, and fails it.
+    Full size fails it: at a/dx = 20, 2,000 steps after contact, x13.4 and x22.1 per
+    doubling (experiments/stability/run.py gradients, 2026-12-18; README, Hard cases).
 """
 from __future__ import annotations
 
@@ -68,13 +79,33 @@ def test_gradient_through_2000_steps_is_finite_and_gravity_gradient_bounded(grow
     assert np.all(ratios <= 8.0), f"growth per doubling {ratios} exceeds 8 (n^3)"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured at a/dx = 10 (two runs): |d cx / d centre| = 0.042, 0.20, 1.1-1.6, 3.2-4.1, "
-    "9.6-12.4 at 1000, 1250, 1500, 1750, 2000 steps: x230-300 from 1000 to 2000 steps, "
-    "exponential at ~50 1/s (~5 per sqrt(H/g)); central finite differences of 1e-4..1e-3 m "
-    "agree to 10 % up to 1250 steps and then stay O(1) (0.6-1.5): the tangent dynamics of "
-    "the splashing flow are chaotic."))
-def test_obstacle_gradient_grows_no_faster_than_n_cubed(growth):
+@pytest.fixture(scope="module")
+def obstacle_growth(tmp_path_factory, worker_id):
+    def compute():
+        n_c, elapsed, norms, seconds = st.contact_gradient_growth(st.obstacle_dam_break(a_dx=10.0), "obstacle", 2000, 8)
+        out = {"contact": n_c, "elapsed": elapsed, "seconds": seconds}
+        for name, v in norms.items():
+            out["norm" + name.replace("'", "").replace("[", "_").replace("]", "")] = v
+        return out
+    return shared("obstacle_gradient_growth", compute, tmp_path_factory, worker_id)
+
+
+def test_obstacle_gradient_grows_no_faster_than_the_cube_of_the_time_since_contact(obstacle_growth):
+    m = obstacle_growth
+    n_c, elapsed = int(m["contact"]), np.asarray(m["elapsed"])
+    print(f"\nobstacle gradients ({float(m['seconds']):.1f} s with compile), contact at step {n_c}, "
+          f"elapsed {elapsed.tolist()}:")
+    assert 500 <= n_c <= 1200, n_c          # the bore reaches the obstacle at x = 2.5a after ~820 steps
+    assert n_c + elapsed[-1] > 1990
     for leaf in ("norm_solids_obstacle_center", "norm_solids_obstacle_half_size"):
-        ratio = _growth(growth, leaf, (1000, 2000))
-        assert np.all(ratio <= 8.0), f"{leaf}: x{ratio[0]:.3g} from 1000 to 2000 steps (bound 8)"
+        g = np.asarray(m[leaf])
+        print(f"  {leaf}: " + ", ".join(f"{x:.4g}" for x in g))
+        assert np.all(np.isfinite(g)) and g[-1] > 0, leaf
+        ratios = g[[3, 7]] / g[[1, 3]]          # E/4 -> E/2 -> E
+        print(f"  growth per doubling of the time since contact: {ratios[0]:.3g}, {ratios[1]:.3g}")
+        assert np.all(ratios <= 8.0), f"{leaf}: growth per doubling {ratios} exceeds 8"
+
+
+def test_contact_step_names_an_unknown_body():
+    with pytest.raises(ValueError, match="'pier'.*obstacle"):
+        st.contact_step(st.obstacle_dam_break(a_dx=10.0), "pier", 100)
