@@ -525,6 +525,7 @@ def plot_pareto(ds, out_dir: Path) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib import ticker
     cases = list(dict.fromkeys(ds["case"].values.tolist()))
     paths = []
 
@@ -550,6 +551,12 @@ def plot_pareto(ds, out_dir: Path) -> list[Path]:
             ax.plot(wall[m], err[m], "o", mfc="none", mec="r", ms=10, mew=1.2)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # labels at 1, 2, 5 x 10^k in plain numbers, none on the minor ticks (matplotlib labels
+        # every minor tick of an axis spanning less than a decade, and they overlap)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(ticker.NullFormatter())
         ax.set_xlabel("wall time, s (median, compile excluded)")
         ax.set_ylabel("error")
         ax.set_title(f"{case} ({CASES[case].resolution_name})", fontsize=9)
