@@ -17,7 +17,7 @@ demo: install
 	$(BIN)/sphjax compare configs/tsunami_coast_3d.yaml --without breakwater --out runs/demo --force
 
 test: install
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
 bench: install
 	$(BIN)/sphjax bench

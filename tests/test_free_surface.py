@@ -10,6 +10,9 @@ import sphjax
 from sphjax.runner import Result
 from sphjax.recorders import colour_field, flat_surface_colour, free_surface, surface_threshold
 
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("free_surface")
+
 SPACING, DEPTH, WIDTH = 0.01, 0.2, 0.4       # m: 20 layers of 40 particles
 
 

@@ -19,6 +19,9 @@ from sphjax.simulate import build
 
 from conftest import A, dam_break_dict
 
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("impulse")
+
 EFFECTS = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.fourtakas", "walls", "impulse"]
 H = 0.4        # tank depth, m
 

@@ -22,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "hydrostatic_2d.yaml"
 OVERRIDES = ["particles.spacing=0.05", "solver.t_end=2.0", "solver.frame_interval=0.1"]
 
-pytestmark = pytest.mark.slow
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("hydrostatic")]
 
 
 def free_surface(position, spacing):

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import sphjax
+from conftest import shared
 from sphjax.recorders import wave_crest
 from sphjax.waves import solitary_celerity, solitary_surface
 
@@ -33,13 +34,17 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def wave():
-    scene = sphjax.load_scene(CONFIG, OVERRIDES)
-    assert scene.spacing == pytest.approx(SPACING)
-    result = sphjax.run(scene)
-    x = np.arange(0.0, LENGTH, 0.25 * SPACING)
-    xc, hc = wave_crest(result.frames["position"], SPACING, x, DEPTH, bounds=(0.0, LENGTH))
-    return scene, result, xc, hc
+def wave(tmp_path_factory, worker_id):
+    """The run's crest track (computed once per session, shared by the xdist workers)."""
+    def compute():
+        scene = sphjax.load_scene(CONFIG, OVERRIDES)
+        assert scene.spacing == pytest.approx(SPACING)
+        result = sphjax.run(scene)
+        x = np.arange(0.0, LENGTH, 0.25 * SPACING)
+        xc, hc = wave_crest(result.frames["position"], SPACING, x, DEPTH, bounds=(0.0, LENGTH))
+        return {"time": result.frames["time"], "xc": xc, "hc": hc, "status": result.frames["status"],
+                "failed": result.error is not None, "gravity": float(np.linalg.norm(scene.gravity))}
+    return shared("solitary_wave", compute, tmp_path_factory, worker_id)
 
 
 def test_initial_fill_carries_the_wave_volume():
@@ -51,11 +56,10 @@ def test_initial_fill_carries_the_wave_volume():
 
 
 def test_celerity_matches_sqrt_g_d_plus_h(wave):
-    scene, result, xc, _ = wave
-    t = result.frames["time"]
+    t, xc = wave["time"], wave["xc"]
     assert xc[-1] - xc[0] > 9.0 * DEPTH                  # it did travel ~10 d
     c = np.polyfit(t, xc, 1)[0]
-    g = float(np.linalg.norm(scene.gravity))
+    g = float(wave["gravity"])
     c_exact = solitary_celerity(HEIGHT, DEPTH, g)
     lines = [ln for ln in (ROOT / "tests" / "data" / "solitary_wave_params.csv").read_text().splitlines()
              if ln.strip() and not ln.startswith("#")]
@@ -67,7 +71,7 @@ def test_celerity_matches_sqrt_g_d_plus_h(wave):
 
 
 def test_amplitude_is_preserved(wave):
-    _, result, _, hc = wave
+    hc = wave["hc"]
     change = hc[-1] / hc[0] - 1
     assert -0.05 < change < 0.02, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
-    assert np.all(result.frames["status"] == 0) and result.error is None
+    assert np.all(wave["status"] == 0) and not bool(wave["failed"])

@@ -30,7 +30,8 @@ OVERRIDES = ["particles.spacing=0.03125", "solver.t_end=2.0", "solver.frame_inte
 WINDOW = (0.0, 2.0)          # fit window, s
 RE = 100.0
 
-pytestmark = pytest.mark.slow
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("taylor_green")]
 needs_shifting = pytest.mark.xfail(
     not getattr(simulate, "SUPPORTS_SHIFTING", False), raises=NotImplementedError, strict=True,
     reason="particle shifting needs Simulation.step_fn to apply the effects' shift hooks")

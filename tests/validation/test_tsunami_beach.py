@@ -22,7 +22,8 @@ from sphjax.waves import solitary_celerity
 
 ROOT = Path(__file__).resolve().parents[2]
 
-pytestmark = pytest.mark.slow
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("tsunami_beach")]
 
 
 @pytest.fixture(scope="module")

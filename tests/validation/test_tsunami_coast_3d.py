@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "tsunami_coast_3d.yaml"
 LEVEL, DEPTH, HEIGHT, CREST = 0.1, 0.1, 0.03, 0.7      # m, as in the config
 
-pytestmark = pytest.mark.slow
+# one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("tsunami_coast_3d")]
 
 
 def _ground():
