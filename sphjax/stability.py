@@ -393,6 +393,12 @@ def obstacle_dam_break(a_dx: float = 10.0, dtype: str = "float32") -> Scene:
     return build_scene(parse_config(raw))
 
 
+def _leaf_norms(jac, n_frames):
+    """{leaf path: (n_frames,) norms of that leaf's per-frame gradient} of a jacrev result."""
+    return {jax.tree_util.keystr(path): np.linalg.norm(np.asarray(leaf, float).reshape(n_frames, -1), axis=1)
+            for path, leaf in jax.tree_util.tree_leaves_with_path(jac)}
+
+
 def gradient_growth(scene: Scene, steps_per_frame: int = 250, n_frames: int = 8):
     """Reverse-mode gradients of the x-centroid after k x steps_per_frame steps, k = 1..n_frames.
 
@@ -422,10 +428,7 @@ def gradient_growth(scene: Scene, steps_per_frame: int = 250, n_frames: int = 8)
         break
     seconds = time.perf_counter() - t0
     assert not bool(overflow) and np.all(np.asarray(status) == 0), Status.describe(int(np.asarray(status)[-1]))
-    norms = {}
-    for path, leaf in jax.tree_util.tree_leaves_with_path(jac):
-        name = jax.tree_util.keystr(path)
-        norms[name] = np.linalg.norm(np.asarray(leaf, float).reshape(n_frames, -1), axis=1)
+    norms = _leaf_norms(jac, n_frames)
     return steps_per_frame * np.arange(1, n_frames + 1), norms, np.asarray(cx), seconds
 
 
@@ -498,8 +501,7 @@ def contact_gradient_growth(scene: Scene, body: str, total_steps: int = 2000, n_
     jac, (status, overflow) = sim.jit(jax.jacrev(centroids, has_aux=True))(params)
     jax.block_until_ready(jac)
     assert not bool(overflow) and np.all(np.asarray(status) == 0), Status.describe(int(np.asarray(status)[-1]))
-    norms = {jax.tree_util.keystr(path): np.linalg.norm(np.asarray(leaf, float).reshape(n_frames, -1), axis=1)
-             for path, leaf in jax.tree_util.tree_leaves_with_path(jac)}
+    norms = _leaf_norms(jac, n_frames)
     return n_c, per_frame * np.arange(1, n_frames + 1), norms, time.perf_counter() - t0
 
 

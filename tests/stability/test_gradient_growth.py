@@ -41,14 +41,16 @@ from stability_util import shared
 pytestmark = pytest.mark.slow
 
 
+def _norm_keys(norms):
+    """{leaf path: norms} -> {"norm_<path>": norms}, keys that np.savez accepts."""
+    return {"norm" + k.replace("'", "").replace("[", "_").replace("]", ""): v for k, v in norms.items()}
+
+
 @pytest.fixture(scope="module")
 def growth(tmp_path_factory, worker_id):
     def compute():
         steps, norms, cx, seconds = st.gradient_growth(st.obstacle_dam_break(a_dx=10.0), 250, 8)
-        out = {"steps": steps, "centroid": cx, "seconds": seconds}
-        for name, v in norms.items():
-            out["norm" + name.replace("'", "").replace("[", "_").replace("]", "")] = v
-        return out
+        return {"steps": steps, "centroid": cx, "seconds": seconds, **_norm_keys(norms)}
     return shared("gradient_growth", compute, tmp_path_factory, worker_id)
 
 
@@ -83,10 +85,7 @@ def test_gradient_through_2000_steps_is_finite_and_gravity_gradient_bounded(grow
 def obstacle_growth(tmp_path_factory, worker_id):
     def compute():
         n_c, elapsed, norms, seconds = st.contact_gradient_growth(st.obstacle_dam_break(a_dx=10.0), "obstacle", 2000, 8)
-        out = {"contact": n_c, "elapsed": elapsed, "seconds": seconds}
-        for name, v in norms.items():
-            out["norm" + name.replace("'", "").replace("[", "_").replace("]", "")] = v
-        return out
+        return {"contact": n_c, "elapsed": elapsed, "seconds": seconds, **_norm_keys(norms)}
     return shared("obstacle_gradient_growth", compute, tmp_path_factory, worker_id)
 
 
