@@ -22,6 +22,9 @@ solids:
   - name: breakwater
     shape: {type: mound, center: [0.9], base: -0.01, crest_height: 0.04, crest_width: 0.1, slope: 2.0}
 particles: {spacing: 0.02, hdx: 1.3}
+# head-room for the run-up's packed tongue on the beach: a design study (1.3 x this) then
+# allocates enough from the start instead of overflowing at 1.5 and recompiling at 2.24
+neighbours: {capacity_factor: 1.75}
 material: {rest_density: 1000.0}
 eos: {type: tait, gamma: 7.0, max_speed: 1.3}
 kernels: {default: wendland_c2}

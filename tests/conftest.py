@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import copy
 import fcntl
+import os
 
 import numpy as np
 
@@ -11,6 +12,31 @@ import pytest
 import sphjax
 
 A = 0.05715  # Martin & Moyce column width, m
+
+# XLA compilation cache of the test runs, under .pytest_cache (shared by the xdist workers
+# and kept between runs; at most this many bytes, least recently used entries evicted)
+COMPILATION_CACHE_BYTES = 2 << 30
+
+
+def pytest_configure(config):
+    """One persistent XLA compilation cache for the session's workers.
+
+    Most of the suite's time is XLA:CPU compiling rollouts and their gradients (measured:
+    backend compilation was 519 s of the 722 s that tests/test_design.py took on 2
+    workers), and several tests compile the same program: a study's loss in each test
+    that runs the same study, a gradient again for its value, both workers the same
+    scene.  With the cache the second compile is a file read (the key is the optimised
+    program, the compile options and the jax/jaxlib versions, so a changed program is
+    compiled afresh).  A clean clone, as CI runs it, starts with an empty cache.  Set
+    SPHJAX_TEST_COMPILATION_CACHE=0 to compile everything, or JAX_COMPILATION_CACHE_DIR to
+    choose the folder.
+    """
+    if os.environ.get("SPHJAX_TEST_COMPILATION_CACHE", "1") == "0" or config.cache is None:
+        return
+    import jax
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR") is None:
+        jax.config.update("jax_compilation_cache_dir", str(config.cache.mkdir("xla_compilation_cache")))
+    jax.config.update("jax_compilation_cache_max_size", COMPILATION_CACHE_BYTES)
 
 
 def dam_break_dict(spacing=0.004, effects=None, dim=2, t_end=0.02, frame=0.01, **over):
