@@ -279,10 +279,12 @@ def test_slide_along_removes_only_the_component_that_spends_more():
 def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path):
     """A study whose neighbour buffers are far too small re-allocates them and records the
     same iteration as one allocated large enough from the start (the re-jitted gradient
-    must use the new buffers, not a cached trace holding the old ones)."""
+    must use the new buffers, not a cached trace holding the old ones).  A quarter of the
+    head-room needed: the first rollout overflows at 0.25, 0.375 and 0.56 and runs at 0.84
+    (each re-allocation is a recompile; starting at 0.05 took seven)."""
     path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
     results = {}
-    for tag, factor in (("small", 0.05), ("ok", None)):
+    for tag, factor in (("small", 0.25), ("ok", None)):
         logs = []
         design.run_study(design.load_study(path), tmp_path / tag, progress=False, log=logs.append,
                          capacity_factor=factor)
@@ -290,7 +292,7 @@ def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path)
             results[tag] = (float(ds["loss"][0]), float(ds["grad_crest_height"].values.ravel()[0]),
                             int(ds["status"][0]), logs)
     (loss_small, g_small, status_small, logs), (loss_ok, g_ok, _, _) = results["small"], results["ok"]
-    assert sum("re-allocating" in line for line in logs) >= 2        # the first rollout and the gradient
+    assert sum("re-allocating" in line for line in logs) >= 2        # measured: 3, all in the first rollout
     assert status_small == 0
     assert loss_small == pytest.approx(loss_ok, rel=1e-5) and g_small == pytest.approx(g_ok, rel=1e-4, abs=1e-7)
 
