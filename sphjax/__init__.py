@@ -9,9 +9,10 @@ Typical use::
 from sphjax.config import ConfigError, SceneConfig, load_config, parse_config
 from sphjax.runner import Result, SimulationUnstable, run
 from sphjax.scene import Scene, build_scene, load_scene
-from sphjax.simulate import Simulation, build, jit
+from sphjax.simulate import Simulation, build, enable_compilation_cache, jit
 from sphjax.state import ParticleState, Status
 
 __all__ = ["ConfigError", "ParticleState", "Result", "Scene", "SceneConfig", "Simulation", "SimulationUnstable",
-           "Status", "build", "build_scene", "jit", "load_config", "load_scene", "parse_config", "run"]
+           "Status", "build", "build_scene", "enable_compilation_cache", "jit", "load_config", "load_scene",
+           "parse_config", "run"]
 __version__ = "0.1.0"

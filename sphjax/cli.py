@@ -195,8 +195,16 @@ def cmd_study(args) -> int:
     return importlib.import_module(STUDIES[args.study]).main(args.extra)
 
 
+# the commands that keep compiled programs on disk (bench and study time the compiles)
+CACHED_COMMANDS = ("run", "compare", "optimize")
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="sphjax", description="Differentiable SPH in JAX")
+    parser = argparse.ArgumentParser(
+        prog="sphjax", description="Differentiable SPH in JAX",
+        epilog="run, compare and optimize keep XLA's compiled programs in ~/.cache/sphjax/xla "
+               "(sphjax.enable_compilation_cache), so a rerun skips the compiles; "
+               "SPHJAX_COMPILATION_CACHE=0 turns that off.")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run a scene config")
     p.add_argument("config", help="scene YAML file")
@@ -249,6 +257,9 @@ def main(argv=None) -> int:
         from sphjax.bench import main as bench_main
         return bench_main(argv[1:])
     args = parser.parse_args(argv)
+    if args.command in CACHED_COMMANDS:
+        from sphjax.simulate import enable_compilation_cache
+        enable_compilation_cache()
     return args.func(args)
 
 

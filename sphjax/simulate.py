@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
+import warnings
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -36,6 +39,42 @@ def compiler_options() -> dict:
     if jax.default_backend() == "cpu":
         return {"xla_cpu_experimental_ynn_fusion_type": ""}
     return {}
+
+
+COMPILATION_CACHE_BYTES = 4 << 30      # at most this much on disk; least recently used entries go first
+
+
+def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = COMPILATION_CACHE_BYTES) -> Path | None:
+    """Keep XLA's compiled programs on disk, so that a program compiled once (a scene's
+    rollout chunk, a design study's loss and gradient) is read back instead of compiled
+    again by later runs: a rerun, ``--resume`` of a study, the demo's second scene with
+    the same shapes.  XLA:CPU takes 5-40 s to compile a rollout or its gradient.
+
+    ``path``: the folder (default ``$XDG_CACHE_HOME/sphjax/xla``, i.e.
+    ``~/.cache/sphjax/xla``); ``max_bytes``: its size limit.  The entries are keyed by the
+    optimised program, the compile options and the jax/jaxlib versions, so a changed
+    scene or a new jax compiles afresh.  Call it before the first compile.  The ``sphjax``
+    commands run, compare and optimize call it (bench and study do not: they report
+    compile times).  Returns the folder, or None when it is off: with the environment
+    variable ``SPHJAX_COMPILATION_CACHE=0``, or when the folder cannot be created (a
+    warning).  A cache folder already chosen through JAX (``JAX_COMPILATION_CACHE_DIR``)
+    is kept.
+    """
+    if os.environ.get("SPHJAX_COMPILATION_CACHE", "1") == "0":
+        return None
+    if jax.config.jax_compilation_cache_dir:
+        return Path(jax.config.jax_compilation_cache_dir)
+    if path is None:
+        path = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sphjax" / "xla"
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        warnings.warn(f"compilation cache off: cannot create {path} ({err})", stacklevel=2)
+        return None
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_compilation_cache_max_size", int(max_bytes))
+    return path
 
 
 def jit(fn, **kwargs):

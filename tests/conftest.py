@@ -28,15 +28,15 @@ def pytest_configure(config):
     scene.  With the cache the second compile is a file read (the key is the optimised
     program, the compile options and the jax/jaxlib versions, so a changed program is
     compiled afresh).  A clean clone, as CI runs it, starts with an empty cache.  Set
-    SPHJAX_TEST_COMPILATION_CACHE=0 to compile everything, or JAX_COMPILATION_CACHE_DIR to
-    choose the folder.
+    SPHJAX_TEST_COMPILATION_CACHE=0 to compile everything (the CLI's own cache in
+    ~/.cache is then off too), or JAX_COMPILATION_CACHE_DIR to choose the folder.
     """
     if os.environ.get("SPHJAX_TEST_COMPILATION_CACHE", "1") == "0" or config.cache is None:
+        os.environ["SPHJAX_COMPILATION_CACHE"] = "0"
         return
-    import jax
-    if os.environ.get("JAX_COMPILATION_CACHE_DIR") is None:
-        jax.config.update("jax_compilation_cache_dir", str(config.cache.mkdir("xla_compilation_cache")))
-    jax.config.update("jax_compilation_cache_max_size", COMPILATION_CACHE_BYTES)
+    folder = sphjax.enable_compilation_cache(config.cache.mkdir("xla_compilation_cache"), COMPILATION_CACHE_BYTES)
+    if folder is not None:      # the CLI runs that tests start as subprocesses use it too, not ~/.cache
+        os.environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
 
 
 def dam_break_dict(spacing=0.004, effects=None, dim=2, t_end=0.02, frame=0.01, **over):
