@@ -325,6 +325,11 @@ class Walls(_Model):
     pair sum, about a third of the 2D dam break's step (README, effect costs)."""
     no_slip: bool = False
     stagnation_continuity: bool = False
+    body_axis: Optional[bool] = Field(None, description=(
+        "write the per-particle wall terms over the body axis, (B, N) arrays, instead of one "
+        "(N,) array per body: the same maths (float64 rollouts and gradients agree to 1e-14), "
+        "reverse mode ~1.45x faster and the forward step 1.1-1.3x slower (README, What a "
+        "gradient costs).  None: off, except in design studies with a pathwise gradient"))
 
 
 class Protected(_Model):

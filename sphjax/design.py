@@ -156,7 +156,12 @@ class Study:
 
 
 def load_study(path, overrides: list[str] | None = None) -> Study:
-    """Read a design YAML, load its scene (relative to it) and check the names it uses."""
+    """Read a design YAML, load its scene (relative to it) and check the names it uses.
+
+    With a pathwise gradient the study's scene gets ``walls.body_axis: true`` unless its
+    config sets it (the wall terms over the body axis: the same maths, reverse mode ~1.4x
+    faster; see :mod:`sphjax.effects.walls`); ``Study.scene_raw`` (the best design's
+    config) stays as written."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"design file {str(path)!r} does not exist")
@@ -187,8 +192,12 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
         lo, hi = np.broadcast_to(b.lower, np.shape(p[k])), np.broadcast_to(b.upper, np.shape(p[k]))
         if np.any(lo > hi):
             raise ConfigError(f"{path}: variables.{k}: lower > upper")
+    dump = sconf.model_dump(mode="json")        # as written (the best design's config is a forward run)
+    if conf.smoothing.gradient == "pathwise" and sconf.walls.body_axis is None:
+        # reverse mode of the wall terms is ~1.45x faster written over the body axis
+        sconf = sconf.model_copy(update={"walls": sconf.walls.model_copy(update={"body_axis": True})})
     scene = build_scene(sconf)
-    return Study(conf, scene, path, sconf.model_dump(mode="json"))
+    return Study(conf, scene, path, dump)
 
 
 # ---------------------------------------------------------------- the objective

@@ -65,3 +65,52 @@ def test_wall_terms_are_differentiable_in_the_solid_parameters():
         fd = float((at(base + step) - at(base - step)) / 2e-5)
         ad = float(grad[key] if index is None else grad[key][index])
         assert np.isfinite(ad) and ad == pytest.approx(fd, rel=2e-3, abs=1e-6 * abs(fd) + 1e-3)
+
+
+@pytest.mark.parametrize("variant", ["artificial, continuity with the stagnation share, impulse",
+                                     "laminar, no-slip, summation density"])
+def test_body_axis_layout_is_the_same_maths(variant):
+    """walls.body_axis (the wall terms over (B, N) arrays, used by pathwise design studies for
+    their faster reverse mode) gives the per-body lists' rates, per-body wall accelerations and
+    gradients, to round-off in float64: a box (four planes, four corners) with a sphere in it
+    and the fluid, which fills the box's lower left corner, moving into the floor and the
+    sphere (2 dx from its surface)."""
+    if variant.startswith("artificial"):
+        extra = {"effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
+                             "impulse"],
+                 "density": {"method": "continuity"}, "walls": {"stagnation_continuity": True},
+                 "artificial_viscosity": {"alpha": 0.05, "beta": 2.0}}
+    else:
+        extra = {"effects": ["gravity", "pressure", "viscosity.laminar", "walls"],
+                 "material": {"viscosity": 1e-3}, "walls": {"no_slip": True}}
+    rates = {}
+    for flag in (False, True):
+        raw = {"name": "sphere", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.6, 0.3]},
+               "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.25, 0.2]}}],
+               "solids": [{"name": "rock", "shape": {"type": "sphere", "center": [0.30, 0.1], "radius": 0.03}}],
+               "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
+               "solver": {"t_end": 0.01, "frame_interval": 0.01}, **extra}
+        raw["walls"] = {**raw["walls"], "body_axis": flag}
+        scene = _scene(raw)
+        sim = sphjax.build(scene)
+        params, state, _ = sim.init()
+        x = state.position
+        v = state.velocity + jnp.asarray([0.5, -0.2])
+        nbrs = sim.neighbours.allocate(x, 1.5, volume=scene.volume)
+
+        def loss(p, x):
+            acc, drho, _, _ = sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs)
+            return jnp.sum(acc * acc) + jnp.sum(drho)
+
+        out = jax.jit(lambda p, x: sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs, with_aux=True))(params, x)
+        grad = jax.jit(jax.grad(loss, argnums=(0, 1)))(params, x)
+        rates[flag] = (out[0], out[1], out[4]["wall_acceleration"] if "wall_acceleration" in out[4] else None, grad)
+    (a0, r0, w0, g0), (a1, r1, w1, g1) = rates[False], rates[True]
+    scale = float(jnp.max(jnp.abs(a0)))
+    assert scale > 1.0 and float(jnp.max(jnp.abs(a1 - a0))) <= 1e-12 * scale
+    assert float(jnp.max(jnp.abs(r1 - r0))) <= 1e-12 * float(jnp.max(jnp.abs(r0)))
+    if w0 is not None:
+        assert w0.shape == w1.shape == (x.shape[0], 5, 2)
+        assert float(jnp.max(jnp.abs(w1 - w0))) <= 1e-12 * scale
+    for l0, l1 in zip(jax.tree_util.tree_leaves(g0), jax.tree_util.tree_leaves(g1)):
+        assert float(jnp.max(jnp.abs(l1 - l0))) <= 1e-10 * (float(jnp.max(jnp.abs(l0))) + 1e-30)

@@ -11,6 +11,10 @@ step (``solver.checkpoint: steps``: the backward pass replays each step once) an
   distance and normal (a diagnostic, not a correct gradient: it drops the derivative of the
   wall terms with respect to where the particles are relative to the walls);
 
+- ``gradient, walls.body_axis``: the gradient with the wall terms written over the body axis
+  (``walls.body_axis: true``, as pathwise design studies run it; the ratio is still to the
+  default forward step);
+
 then times them in interleaved rounds (medians of ``--repeats``).  The ratio gradient / forward
 of a step-checkpointed rollout is 1 (the rollout) + 1 (the replay) + the backward pass, so a
 ratio of 4 means a backward pass of two forward steps.  Scenes without walls (the periodic
@@ -54,6 +58,7 @@ def variants(scene_path, steps):
     if scene.walls:
         sims["gradient, walls geometry fixed"] = FixedWalls(
             **{f.name: getattr(base, f.name) for f in dataclasses.fields(base)})
+        sims["gradient, walls.body_axis"] = build(sphjax.load_scene(scene_path, ["walls.body_axis=true"]))
     _, st0, nb0 = base.init(capacity_factor=2.0)
     params = scene.initial_params()
     st0 = base.prime_fn(params, st0, nb0)

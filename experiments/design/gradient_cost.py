@@ -14,7 +14,7 @@ outputs: the peak memory of the call).  The finite-difference remedy's cost need
 it is (2 P + 1) x members forward rollouts per gradient (README).
 
 Run: python experiments/design/gradient_cost.py [--horizon 0.35] [--repeats 5]
-     [--checkpoint true steps] [--set KEY=VALUE ...]
+     [--checkpoint true steps] [--body-axis] [--set KEY=VALUE ...]
 Writes experiments/design/out/gradient_cost[_TAG].json.
 """
 from __future__ import annotations
@@ -52,18 +52,24 @@ def compiled(jitted, *args):
     return time.perf_counter() - t0, c, (m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes) / 1e6
 
 
-def measure(scene_path, overrides, policies, repeats, structure="breakwater"):
+def measure(scene_path, overrides, policies, repeats, structure="breakwater", body_axis=False):
     """Compile the forward loss once and its gradient once per checkpoint policy (the
-    policy does not change the forward rollout), then time them in interleaved rounds."""
+    policy does not change the forward rollout), then time them in interleaved rounds.
+    ``body_axis``: also each policy's gradient with ``walls.body_axis: true`` (the wall terms
+    over the body axis, as pathwise design studies run them; the forward stays the faster
+    per-body lists), labelled ``<policy> + body_axis``."""
     scene = sphjax.load_scene(scene_path, overrides)
     p0 = scene.initial_params()
     v0 = {k: p0["solids"][structure][k] for k in VARIABLES if k in p0["solids"][structure]}
 
     def loss_of(policy):
-        sc = sphjax.load_scene(scene_path, overrides + [f"solver.checkpoint={policy}"])
+        layout = ["walls.body_axis=true"] if policy.endswith(" + body_axis") else []
+        sc = sphjax.load_scene(scene_path, overrides + [f"solver.checkpoint={policy.split(' ')[0]}"] + layout)
         f = design.loss_fn(sc, "protected", structure=structure, capacity_factor=2.0)
         return lambda v: f(design.with_variables(p0, structure, v))
 
+    if body_axis:
+        policies = [q for p in policies for q in (p, f"{p} + body_axis")]
     cf, fwd, mb_f = compiled(sphjax.jit(loss_of(policies[0])), v0)
     grads = [compiled(sphjax.jit(jax.value_and_grad(loss_of(p))), v0) for p in policies]
     tf, tg, outs = [], [[] for _ in policies], [None] * len(policies)
@@ -97,10 +103,12 @@ def main(argv=None):
     ap.add_argument("--checkpoint", nargs="+", default=["true"], help="solver.checkpoint policies to compare")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--tag", default="")
+    ap.add_argument("--body-axis", action="store_true",
+                    help="also time each policy's gradient with walls.body_axis: true")
     args = ap.parse_args(argv)
     overrides = [f"solver.t_end={args.horizon}"] + (
         [f"solver.frame_interval={args.frame_interval}"] if args.frame_interval else []) + args.overrides
-    rows = measure(args.scene, overrides, args.checkpoint, args.repeats)
+    rows = measure(args.scene, overrides, args.checkpoint, args.repeats, body_axis=args.body_axis)
     for r in rows:
         policy = r["policy"]
         print(f"checkpoint={policy}: {r['particles']} particles, {r['steps']} steps ({r['frames']} frames x "

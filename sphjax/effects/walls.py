@@ -414,6 +414,18 @@ def _inverse_small(m):
     raise ValueError(f"walls: no closed-form inverse for dimension {dim}")
 
 
+def _velocity_gradient(gradient_sum, dim, lattice_moment):
+    """G[k][p] = d v_k / d x_p, nested lists of (N,) arrays: S (M + GRADIENT_FLOOR M_lat I)^{-1}
+    from the walls' pair sum (see :func:`_extrapolated_ghost_rate`)."""
+    pairs = _upper(dim)
+    moment = [[gradient_sum[:, dim * dim + pairs.index((min(k, q), max(k, q)))] + (GRADIENT_FLOOR * lattice_moment
+                                                                                  if k == q else 0.0)
+               for q in range(dim)] for k in range(dim)]
+    inv = _inverse_small(moment)
+    return [[sum(gradient_sum[:, k * dim + q] * inv[q][p] for q in range(dim)) for p in range(dim)]
+            for k in range(dim)]
+
+
 def _extrapolated_ghost_rate(gradient_sum, nb, normal, lattice_moment, own_fill, lattice_fill, wall_strain):
     """The share of the walls' continuity rate that follows from the fluid's velocity
     gradient, (N,) kg/m^3/s: in a stagnation flow against a wall, the ghosts' spreading
@@ -484,13 +496,7 @@ def _extrapolated_ghost_rate(gradient_sum, nb, normal, lattice_moment, own_fill,
         projection margin).
     """
     dim = len(nb[0])
-    pairs = _upper(dim)
-    moment = [[gradient_sum[:, dim * dim + pairs.index((min(k, q), max(k, q)))] + (GRADIENT_FLOOR * lattice_moment
-                                                                                  if k == q else 0.0)
-               for q in range(dim)] for k in range(dim)]
-    inv = _inverse_small(moment)
-    grad = [[sum(gradient_sum[:, k * dim + q] * inv[q][p] for q in range(dim)) for p in range(dim)]
-            for k in range(dim)]                                  # G[k][p] = d v_k / d x_p
+    grad = _velocity_gradient(gradient_sum, dim, lattice_moment)   # G[k][p] = d v_k / d x_p
     rate = jnp.zeros_like(gradient_sum[:, 0])
     for b, n in enumerate(nb):
         strain = sum(n[k] * grad[k][p] * n[p] for k in range(dim) for p in range(dim))   # n.G.n, 1/s
@@ -498,6 +504,21 @@ def _extrapolated_ghost_rate(gradient_sum, nb, normal, lattice_moment, own_fill,
         rate = rate + normal[b] * jnp.minimum(0.0, jnp.maximum(strain, wall_strain[b]))
     fill = jnp.clip((own_fill + gradient_sum[:, -1]) / lattice_fill, 0.0, 1.0)
     return fill * rate
+
+
+def _wall_setup(scene, rho, d):
+    """What both layouts of the wall terms start from: the ghosts' mass m, the box corners,
+    the quadratic viscosity's beta and the pressure kernel's :class:`_Sums` at ``d``."""
+    # the ghosts are the wall's own lattice: they carry the lattice mass rho0 V, not the
+    # particle's (the same in ordinary scenes; a design study's partly removed fluid
+    # particles still feel the full wall)
+    m = jnp.asarray(scene.mass, rho.dtype)
+    corners = corner_pairs(scene)
+    beta = scene.config.artificial_viscosity.beta if scene.has("viscosity.artificial") else 0.0
+    # the quadratic viscosity's key rides in the same table gather (a second gather costs
+    # more than the term itself)
+    keys = ROW_KEYS + ("Fsss_eta2",) if beta > 0.0 else ROW_KEYS
+    return m, corners, beta, _Sums(ghost_tables(scene, "pressure"), d, corners, keys=keys)
 
 
 def _upper(dim):
@@ -571,7 +592,8 @@ class Walls(Effect):
             out.update(acceleration=acc, wall_pair_acceleration=acc)
         cont = own.get("wall_continuity")
         if cont is not None and "velocity_gradient_sum" in reduced.get("walls", {}):
-            out["density_rate"] = _extrapolated_ghost_rate(reduced["walls"]["velocity_gradient_sum"], *cont)
+            rate_fn = _ghost_rate_axis if _body_axis(scene) else _extrapolated_ghost_rate
+            out["density_rate"] = rate_fn(reduced["walls"]["velocity_gradient_sum"], *cont)
         return out
 
     def particle(self, scene, params, fields, walls):
@@ -584,8 +606,12 @@ class Walls(Effect):
         d, n = walls                                   # (N, B), (N, B, D)
         if d.shape[1] == 0:
             return {}
-        acc_b, drho, gain, cont = self._body_lists(scene, params, fields, walls)
-        out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
+        if _body_axis(scene):
+            acc_k, drho, gain, cont = _body_axis_terms(scene, params, fields, walls)
+            out = {"acceleration": jnp.stack([jnp.sum(a, axis=0) for a in acc_k], -1)}
+        else:
+            acc_b, drho, gain, cont = self._body_lists(scene, params, fields, walls)
+            out = {"acceleration": jnp.stack([sum(acc[k] for acc in acc_b) for k in range(scene.dim)], -1)}
         if scene.density_method == "continuity":
             out["density_rate"] = drho
             if cont is not None:
@@ -595,7 +621,8 @@ class Walls(Effect):
             # this second consumer (+17 % flops in the 2D beach's rates); optimization
             # barriers do not stop it (they are gone from the compiled module), and summing
             # the total from the stack instead made it worse (+27 %)
-            out["wall_acceleration"] = _stack_bodies(acc_b)
+            out["wall_acceleration"] = (jnp.transpose(jnp.stack(acc_k, -1), (1, 0, 2)) if _body_axis(scene)
+                                        else _stack_bodies(acc_b))
         if gain is not None:
             out["wall_gain"] = gain
         return out
@@ -607,6 +634,9 @@ class Walls(Effect):
         the velocity-gradient share of the continuity term (which needs the pair sums).  Box-corner
         corrections go to the body whose normal they act along, so the bodies' sum is the
         particle's per-particle wall term.  Used by :func:`sphjax.recorders.wall_pressure`."""
+        if _body_axis(scene):
+            acc_k, drho, _, _ = _body_axis_terms(scene, params, fields, walls)
+            return jnp.transpose(jnp.stack(acc_k, -1), (1, 0, 2)), drho
         acc_b, drho, _, _ = self._body_lists(scene, params, fields, walls)
         return _stack_bodies(acc_b), drho
 
@@ -619,16 +649,7 @@ class Walls(Effect):
         d, n = walls
         dim, n_body = scene.dim, d.shape[1]
         rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
-        # the ghosts are the wall's own lattice: they carry the lattice mass rho0 V, not the
-        # particle's (the same in ordinary scenes; a design study's partly removed fluid
-        # particles still feel the full wall)
-        m = jnp.asarray(scene.mass, rho.dtype)
-        corners = corner_pairs(scene)
-        beta = scene.config.artificial_viscosity.beta if scene.has("viscosity.artificial") else 0.0
-        # the quadratic viscosity's key rides in the same table gather (a second gather costs
-        # more than the term itself)
-        keys = ROW_KEYS + ("Fsss_eta2",) if beta > 0.0 else ROW_KEYS
-        sums = _Sums(ghost_tables(scene, "pressure"), d, corners, keys=keys)
+        m, corners, beta, sums = _wall_setup(scene, rho, d)
         nb = _components(n)
         g = params["gravity"]
         vk = [v[:, k] for k in range(dim)]
@@ -736,3 +757,153 @@ class Walls(Effect):
             vn = jnp.sum(rel * nb, axis=-1)
             velocity = velocity - jnp.where((push > 0) & (vn < 0), vn, 0.0)[:, None] * nb
         return position, velocity
+
+
+# ------------------------------------------------------------------ body-axis form
+# ``walls.body_axis``: the wall terms written over the body axis, per-body quantities as
+# (B, N) arrays (one per vector component) and sums over the bodies as reductions over axis
+# 0, instead of per-body lists of (N,) arrays (Walls._body_lists).  The same maths.  Reverse
+# mode of the lists assembles the cotangents of B x K table slices and B x D normal slices,
+# each in its own zero-padding loop that recomputes the shared backward expression; over the
+# body axis there are K and D of them.  Measured in one process, 2026-12-18, 2 cores: the
+# flume's 100-step step-checkpointed gradient 0.69x the time (gradient / forward 6.1 ->
+# 3.9) and its compile 14 s instead of 19 s; the forward step 1.26x slower on the 20k dam
+# break and 1.14x on the beach (XLA:CPU fuses the per-body lists into fewer loops than the
+# reductions over B), so forward runs keep the lists.
+
+
+def _body_axis(scene) -> bool:
+    return scene.config.walls.body_axis is True
+
+
+def _corner_index(corners):
+    """The box corners' body indices (b1, b2), two (C,) arrays."""
+    return np.array([c[0] for c in corners], np.int32), np.array([c[1] for c in corners], np.int32)
+
+
+def _to_bodies(q, idx, n_body):
+    """(C, N) corner values added onto the bodies ``idx`` (C,) -> (B, N)."""
+    rows = [jnp.zeros_like(q[0])] * n_body
+    for c, b in enumerate(idx):
+        rows[b] = rows[b] + q[c]
+    return jnp.stack(rows, 0)
+
+
+def _gain_axis(scene, fields, nk, sums):
+    """:func:`_gain_lists` with the normals as nk[k] (B, N)."""
+    lat = sums.tables
+    corners = sums.corners
+    dim = scene.dim
+    fss, ftt = sums.row("Fss").T, sums.row("Ftt").T       # (B, N)
+    eye = lambda i, j: 1.0 if i == j else 0.0
+    tang = [[jnp.sum(ftt * (eye(i, j) - nk[i] * nk[j]), axis=0) for j in range(dim)] for i in range(dim)]
+    ghost = [[jnp.sum(fss * nk[i] * nk[j], axis=0) + tang[i][j] for j in range(dim)] for i in range(dim)]
+    if corners:
+        b1, b2 = _corner_index(corners)
+        n1 = [jnp.stack([nk[k][b] for b in b1]) for k in range(dim)]     # (C, N)
+        n2 = [jnp.stack([nk[k][b] for b in b2]) for k in range(dim)]
+        f11, f12, f22, fe = (sums._corners[:, :, CORNER_KEYS.index(k)].T for k in ("Fs1s1", "Fs1s2", "Fs2s2", "Ftt"))
+        for i in range(dim):
+            for j in range(dim):
+                q = jnp.sum(f11 * n1[i] * n1[j] + f12 * (n1[i] * n2[j] + n2[i] * n1[j]) + f22 * n2[i] * n2[j]
+                            + fe * (eye(i, j) - n1[i] * n1[j] - n2[i] * n2[j]), axis=0)
+                ghost[i][j] = ghost[i][j] - q
+                tang[i][j] = tang[i][j] - q
+    vol = fields["mass"] / fields["density"]
+    fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
+    inv = _inverse_small(_floored(fluid, MOMENT_FLOOR * lat.moment))
+    return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
+
+
+def _ghost_rate_axis(gradient_sum, nk, normal, lattice_moment, own_fill, lattice_fill, wall_strain):
+    """:func:`_extrapolated_ghost_rate` with nk[k], ``normal`` and ``wall_strain`` (B, N)."""
+    dim = len(nk)
+    grad = _velocity_gradient(gradient_sum, dim, lattice_moment)
+    strain = sum(nk[k] * grad[k][p][None, :] * nk[p] for k in range(dim) for p in range(dim))   # (B, N)
+    rate = jnp.sum(normal * jnp.minimum(0.0, jnp.maximum(strain, wall_strain)), axis=0)
+    fill = jnp.clip((own_fill + gradient_sum[:, -1]) / lattice_fill, 0.0, 1.0)
+    return fill * rate
+
+
+def _body_axis_terms(scene, params, fields, walls):
+    """:meth:`Walls._body_lists` over the body axis (``walls.body_axis``): acc[k] (B, N) per
+    component, drho (N,), the gain K[i][k] (N,) and the coefficients of
+    :func:`_ghost_rate_axis` (or None)."""
+    d, n = walls
+    dim, n_body = scene.dim, d.shape[1]
+    rho, p, v = fields["density"], fields["pressure"], fields["velocity"]
+    m, corners, beta, sums = _wall_setup(scene, rho, d)
+    row = lambda ss, key: ss.row(key).T                     # (B, N)
+    cor = lambda ss, key: ss._corners[:, :, CORNER_KEYS.index(key)].T     # (C, N)
+    nk = [n[:, :, k].T for k in range(dim)]                # (B, N)
+    dT = d.T
+    g = params["gravity"]
+    gn = sum(nk[k] * g[k] for k in range(dim))
+    wall_v = wall_velocity(scene, params, v.dtype)
+    if wall_v is not None:
+        rel = [v[None, :, k] - wall_v[:, k, None] for k in range(dim)]
+    else:
+        rel = [v[None, :, k] for k in range(dim)]          # (1, N), broadcast over the bodies
+    vn = sum(nk[k] * rel[k] for k in range(dim))
+    acc = [jnp.zeros_like(dT) for _ in range(dim)]
+    drho = jnp.zeros_like(rho)
+    gain = cont = None
+    b1, b2 = _corner_index(corners) if corners else (None, None)
+    col = lambda a: a[None, :]
+
+    if scene.has("pressure"):
+        c_p, c_g = -2.0 * m * p / rho**2, m / rho
+        fs, fss = row(sums, "Fs"), row(sums, "Fss")
+        const_mag = col(c_p) * fs
+        hydro_mag = col(c_g) * gn * fss
+        if corners:
+            q1, q2 = cor(sums, "Fs1"), cor(sums, "Fs2")
+            const_mag = const_mag - col(c_p) * (_to_bodies(q1, b1, n_body) + _to_bodies(q2, b2, n_body))
+        gain = _gain_axis(scene, fields, nk, sums)
+        const = [const_mag * nk[k] for k in range(dim)]
+        for i in range(dim):
+            acc[i] = acc[i] + const[i] + hydro_mag * nk[i] + sum(col(gain[i][k]) * const[k] for k in range(dim))
+    if scene.density_method == "continuity":
+        fs = row(sums, "Fs")
+        drho = drho + 2.0 * m * jnp.sum(vn * fs, axis=0)
+    if scene.density_method == "continuity" and scene.config.walls.stagnation_continuity:
+        fss, ftt = row(sums, "Fss"), row(sums, "Ftt")
+        normal = m * (fss - 2.0 * dT * fs - ftt)
+        vol = fields["mass"] / rho
+        lattice_fill = sums.tables.mass - vol * jnp.sum(row(sums, "W"), axis=0)
+        if corners:
+            lattice_fill = lattice_fill + vol * jnp.sum(cor(sums, "W"), axis=0)
+        own_fill = vol * scene.kernels["pressure"].w(0.0, scene.smoothing_length, dim)
+        near = jnp.maximum(dT, PROJECTION_MARGIN * scene.spacing)
+        cont = (nk, normal, sums.tables.moment, own_fill, lattice_fill, vn / near)
+    if scene.has("viscosity.artificial"):
+        h, c0 = scene.smoothing_length, scene.sound_speed
+        alpha = scene.config.artificial_viscosity.alpha
+        mag = col(2.0 * alpha * c0 * h * m / rho) * jnp.minimum(vn, 0.0) * row(sums, "Fss_eta")
+        if beta > 0.0:
+            mag = mag + col(-4.0 * beta * h * h * m / rho) * jnp.minimum(vn, 0.0) ** 2 * row(sums, "Fsss_eta2")
+        for k in range(dim):
+            acc[k] = acc[k] + mag * nk[k]
+    if scene.has("viscosity.laminar"):
+        vs = _Sums(ghost_tables(scene, "viscosity"), d, corners)
+        nu4 = 4.0 * scene.config.material.viscosity * m / rho
+        coef = col(nu4) * row(vs, "F_eta")
+        if scene.config.walls.no_slip:
+            if corners:
+                half = 0.5 * col(nu4) * cor(vs, "F_eta")
+                coef = coef - _to_bodies(half, b1, n_body) - _to_bodies(half, b2, n_body)
+            for k in range(dim):
+                acc[k] = acc[k] + coef * rel[k]
+        else:
+            for k in range(dim):
+                acc[k] = acc[k] + coef * vn * nk[k]
+    if scene.has("density_diffusion.molteni"):
+        eos = scene.eos
+        kk = (2.0 * scene.config.density_diffusion.delta * scene.smoothing_length * eos.sound_speed
+              * eos.rest_density / eos.sound_speed**2) * m / rho
+        rate = jnp.sum(gn * row(sums, "Fs_eta"), axis=0)
+        if corners:
+            g1, g2 = jnp.stack([gn[b] for b in b1]), jnp.stack([gn[b] for b in b2])
+            rate = rate - jnp.sum(g1 * cor(sums, "Fs1_eta") + g2 * cor(sums, "Fs2_eta"), axis=0)
+        drho = drho + kk * rate
+    return acc, drho, gain, cont
