@@ -328,7 +328,7 @@ class Walls(_Model):
     body_axis: Optional[bool] = Field(None, description=(
         "write the per-particle wall terms over the body axis, (B, N) arrays, instead of one "
         "(N,) array per body: the same maths (float64 rollouts and gradients agree to 1e-14), "
-        "reverse mode ~1.45x faster and the forward step 1.1-1.3x slower (README, What a "
+        "reverse mode 1.4-1.6x faster and the forward step 1.1-1.3x slower (README, What a "
         "gradient costs).  None: off, except in design studies with a pathwise gradient"))
 
 

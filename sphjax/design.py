@@ -159,7 +159,7 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
     """Read a design YAML, load its scene (relative to it) and check the names it uses.
 
     With a pathwise gradient the study's scene gets ``walls.body_axis: true`` unless its
-    config sets it (the wall terms over the body axis: the same maths, reverse mode ~1.4x
+    config sets it (the wall terms over the body axis: the same maths, reverse mode 1.4-1.6x
     faster; see :mod:`sphjax.effects.walls`); ``Study.scene_raw`` (the best design's
     config) stays as written."""
     path = Path(path)
@@ -194,7 +194,7 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
             raise ConfigError(f"{path}: variables.{k}: lower > upper")
     dump = sconf.model_dump(mode="json")        # as written (the best design's config is a forward run)
     if conf.smoothing.gradient == "pathwise" and sconf.walls.body_axis is None:
-        # reverse mode of the wall terms is ~1.45x faster written over the body axis
+        # reverse mode of the wall terms is 1.4-1.6x faster written over the body axis
         sconf = sconf.model_copy(update={"walls": sconf.walls.model_copy(update={"body_axis": True})})
     scene = build_scene(sconf)
     return Study(conf, scene, path, dump)

@@ -365,6 +365,14 @@ def _gain_lists(scene, fields, n, sums):
                 # doubly mirrored quadrant keeps once (see the docstring)
                 tang[i][j] = tang[i][j] - (f11 * n1[i] * n1[j] + f12 * (n1[i] * n2[j] + n2[i] * n1[j])
                                            + f22 * n2[i] * n2[j] + qtt)
+    return _gain_from(lat, fields, ghost, tang)
+
+
+def _gain_from(lat, fields, ghost, tang):
+    """K = -(m/rho) T M_F^{-1} (:func:`_gain_lists`) from the ghosts' moment sums ``ghost`` and
+    their tangential part ``tang``, nested lists [i][j] of (N,) arrays."""
+    dim = len(ghost)
+    eye = lambda i, j: 1.0 if i == j else 0.0
     vol = fields["mass"] / fields["density"]
     fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
     inv = _inverse_small(_floored(fluid, MOMENT_FLOOR * lat.moment))
@@ -765,11 +773,13 @@ class Walls(Effect):
 # 0, instead of per-body lists of (N,) arrays (Walls._body_lists).  The same maths.  Reverse
 # mode of the lists assembles the cotangents of B x K table slices and B x D normal slices,
 # each in its own zero-padding loop that recomputes the shared backward expression; over the
-# body axis there are K and D of them.  Measured in one process, 2026-12-18, 2 cores: the
-# flume's 100-step step-checkpointed gradient 0.69x the time (gradient / forward 6.1 ->
-# 3.9) and its compile 14 s instead of 19 s; the forward step 1.26x slower on the 20k dam
-# break and 1.14x on the beach (XLA:CPU fuses the per-body lists into fewer loops than the
-# reductions over B), so forward runs keep the lists.
+# body axis there are K and D of them.  Measured 2026-12-18, 2 cores, each in one process:
+# the flume's 100-step step-checkpointed gradient 0.64x the time (gradient / forward 6.91 ->
+# 4.39, experiments/design/gradient_breakdown.py), the design study's 2,576-step gradient
+# 0.72x (8.47 -> 6.14) and its compile 22 s instead of 32 s (gradient_cost.py --body-axis);
+# the forward step 1.26x slower on the 20k dam break and 1.14x on the beach (XLA:CPU fuses
+# the per-body lists into fewer loops than the reductions over B), so forward runs keep the
+# lists.
 
 
 def _body_axis(scene) -> bool:
@@ -809,10 +819,7 @@ def _gain_axis(scene, fields, nk, sums):
                             + fe * (eye(i, j) - n1[i] * n1[j] - n2[i] * n2[j]), axis=0)
                 ghost[i][j] = ghost[i][j] - q
                 tang[i][j] = tang[i][j] - q
-    vol = fields["mass"] / fields["density"]
-    fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
-    inv = _inverse_small(_floored(fluid, MOMENT_FLOOR * lat.moment))
-    return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
+    return _gain_from(lat, fields, ghost, tang)
 
 
 def _ghost_rate_axis(gradient_sum, nk, normal, lattice_moment, own_fill, lattice_fill, wall_strain):
