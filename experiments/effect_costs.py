@@ -9,7 +9,8 @@ Two scenes:
   effects (impulse record, particle shifting, damping zone) added in turn;
 * the 2D tsunami on the Synolakis beach (configs/tsunami_beach_2d.yaml, a terrain-grid
   coast): with and without the shore-impulse record, the recording overhead of issue 3
-  (target <= 1.10).
+  (target <= 1.10), and the record with ``impulse.parts: all`` (each face of the domain
+  box split out and binned too, not only the coast).
 
     python experiments/effect_costs.py [--particles 20000] [--repeats 7] [--steps 100]
         [--only dam_break|beach] [--json experiments/out/effect_costs.json]
@@ -51,6 +52,7 @@ def dam_break_variants() -> dict:
                                              ["material.viscosity=1e-6"]),
         "density_diffusion.fourtakas for molteni": (swap("density_diffusion.molteni", "density_diffusion.fourtakas"), []),
         "+ impulse (shore-impulse record)": (FULL + ["impulse"], []),
+        "+ impulse, parts: all": (FULL + ["impulse"], ["impulse.parts=all"]),
         "+ shifting": (FULL + ["shifting"], []),
         "+ damping (sponge zone)": (FULL + ["damping"], ["damping.axis=0", "damping.start=0.15", "damping.end=0.2286"]),
     }
@@ -135,9 +137,11 @@ def beach_overhead(args) -> dict:
     base = sphjax.load_scene(path)
     effects = list(base.config.effects)
     runners = {}
-    for name, eff in {"tsunami_beach_2d as configured": effects,
-                      "+ impulse (shore-impulse record)": effects + ["impulse"]}.items():
-        scene = sphjax.load_scene(path, [f"effects=[{', '.join(eff)}]"])
+    for name, (eff, extra) in {"tsunami_beach_2d as configured": (effects, []),
+                               "+ impulse (shore-impulse record)": (effects + ["impulse"], []),
+                               "+ impulse, parts: all (each box face split out too)":
+                                   (effects + ["impulse"], ["impulse.parts=all"])}.items():
+        scene = sphjax.load_scene(path, [f"effects=[{', '.join(eff)}]"] + extra)
         runners[name] = _compiled(scene, args.steps)
     samples = {}
     med = measure(runners, args.repeats, args.steps, samples)
@@ -152,6 +156,11 @@ def beach_overhead(args) -> dict:
           f"paired: median {q[1]:.3f}, quartiles {q[0]:.3f}-{q[2]:.3f} over {len(pairs)} pairs")
     results["recording_overhead"] = ratio
     results["recording_overhead_paired"] = {"median": q[1], "q1": q[0], "q3": q[2], "pairs": len(pairs)}
+    every = "+ impulse, parts: all (each box face split out too)"
+    pairs_all = sorted(a / b for a, b in zip(samples[every], samples["tsunami_beach_2d as configured"]))
+    qa = statistics.quantiles(pairs_all, n=4) if len(pairs_all) > 1 else [pairs_all[0]] * 3
+    print(f"with impulse.parts: all: paired median {qa[1]:.3f}, quartiles {qa[0]:.3f}-{qa[2]:.3f}")
+    results["recording_overhead_all_parts_paired"] = {"median": qa[1], "q1": qa[0], "q3": qa[2]}
     return results
 
 

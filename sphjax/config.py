@@ -341,10 +341,17 @@ class Protected(_Model):
 class Impulse(_Model):
     """Shore-impulse record for the ``impulse`` effect (see :mod:`sphjax.impulse`):
     ``bin_size`` (m, default 4 dx) of the surface bins, ``shore`` the name of the
-    protected part (default: the coast), ``protected`` an optional plan-view stretch."""
+    protected part (default: the coast), ``protected`` an optional plan-view stretch,
+    ``parts`` the walls recorded on their own (binned, with their own totals and peaks):
+    by default the coast, every solid and the wavemaker, plus the shore; a list of wall
+    names (the shore is always added), or ``all`` for every wall including each face of
+    the domain box.  The walls not recorded on their own are recorded together as one
+    part named ``other`` (its total impulse and peaks, no bins), so the record still
+    balances the fluid's momentum."""
     bin_size: Optional[float] = Field(None, gt=0)
     shore: Optional[str] = None
     protected: Optional[Protected] = None
+    parts: Union[Literal["all"], list[str], None] = None
 
 
 class Shifting(_Model):

@@ -10,7 +10,13 @@ acceleration); F_ib dt is accumulated
   in 2D along x for the coast and solids (the shore's arc length is given as a
   coordinate of the output) and along the wall for vertical domain walls; in 3D on a
   plan-view (x, y) grid (vertical domain walls: on their own plane),
-* per part: each wall body is a part (the coast, each named solid, each domain face).
+* per part: by default the coast, each named solid and the wavemaker are parts of their
+  own, and so is the shore when it is a domain face (``impulse.parts`` names others, or
+  ``all`` for every face of the domain box); the walls not recorded on their own are one
+  part, ``other``, with its total impulse, peaks and one bin (its sum), no surface map.
+  That part's force is the particle's whole wall force less the recorded parts' share, so
+  the walls' per-body split is computed only for the recorded parts (on the 2D beach that
+  split was most of the record's cost, with the box's four faces split out too).
 
 Also kept: the total impulse vector and the peak total force (with its time) of each
 part, and the peak wall pressure per bin (the largest pressure of a particle within h
@@ -51,6 +57,9 @@ class PartGrid:
         return self.lower[k] + self.size * (np.arange(self.shape[k]) + 0.5)
 
 
+OTHER = "other"          # the part of the walls not recorded on their own
+
+
 def bin_axes(scene, body) -> tuple:
     """Coordinate axes along which a body's surface is binned."""
     dim = scene.dim
@@ -60,17 +69,45 @@ def bin_axes(scene, body) -> tuple:
     return tuple(range(dim - 1))                     # plan view: x (2D), (x, y) (3D)
 
 
+def recorded_bodies(scene) -> tuple:
+    """Indices into ``scene.walls`` of the walls recorded as parts of their own
+    (``impulse.parts``; by default every wall but the domain box's faces, plus the shore)."""
+    conf = scene.config.impulse
+    if conf.parts == "all":
+        return tuple(range(len(scene.walls)))
+    chosen = set(conf.parts) if conf.parts is not None else {b.name for b in scene.walls if b.kind != "plane"}
+    if conf.shore:
+        chosen.add(conf.shore)
+    return tuple(k for k, b in enumerate(scene.walls) if b.name in chosen)
+
+
+def other_bodies(scene) -> tuple:
+    """Indices into ``scene.walls`` of the walls recorded together as the part ``other``."""
+    own = set(recorded_bodies(scene))
+    return tuple(k for k in range(len(scene.walls)) if k not in own)
+
+
 def layout(scene) -> tuple:
-    """One :class:`PartGrid` per wall body, in ``scene.walls`` order."""
+    """One :class:`PartGrid` per recorded wall (``recorded_bodies`` order), then one for
+    ``other`` (no axes, a single bin) if any wall is not recorded on its own."""
     conf = scene.config.impulse
     size = conf.bin_size or 4.0 * scene.spacing
     lo, hi = np.asarray(scene.lower, float), np.asarray(scene.upper, float)
     parts = []
-    for body in scene.walls:
+    for k in recorded_bodies(scene):
+        body = scene.walls[k]
         axes = bin_axes(scene, body)
         shape = tuple(max(int(math.ceil((hi[a] - lo[a]) / size - 1e-9)), 1) for a in axes)
         parts.append(PartGrid(body.name, axes, tuple(float(lo[a]) for a in axes), float(size), shape))
+    if other_bodies(scene):
+        parts.append(PartGrid(OTHER, (), (), float(size), ()))
     return tuple(parts)
+
+
+def part_of_body(scene) -> np.ndarray:
+    """(B,) the part index of each wall in ``scene.walls``."""
+    rec = recorded_bodies(scene)
+    return np.array([rec.index(k) if k in rec else len(rec) for k in range(len(scene.walls))], np.int32)
 
 
 def initial_records(scene, n_particles: int, dtype) -> tuple[dict, object]:
@@ -106,45 +143,75 @@ def _bin_index(parts, contact):
     return jnp.stack(cols, axis=1)
 
 
-def body_accelerations(particle_part, pair_part, distance):
-    """Per-body wall acceleration (N, B, D): the walls' per-particle terms, split by body,
-    plus their pair terms (the tangential pressure continuation, which has no per-body
-    split), given to each particle's nearest body."""
-    nearest = jax.nn.one_hot(jnp.argmin(distance, axis=1), distance.shape[1], dtype=pair_part.dtype)
-    return particle_part + nearest[..., None] * pair_part[:, None, :]
+def part_accelerations(scene, recorded, particle_total, pair_part, distance):
+    """Per-part wall acceleration (N, P, D).
+
+    Args:
+      recorded: (N, R, D) the walls' per-particle terms of each recorded wall (box-corner
+        corrections go to the body whose normal they act along).
+      particle_total: (N, D) the walls' whole per-particle term (all bodies).
+      pair_part: (N, D) the walls' pair terms (the tangential pressure continuation, which
+        has no per-body split), given to the part of each particle's nearest wall.
+      distance: (N, B) distance to each wall.
+
+    Part ``other`` (if any) takes the per-particle term less the recorded walls' share."""
+    n_parts = len(layout(scene))
+    per = recorded
+    if n_parts > recorded.shape[1]:
+        per = jnp.concatenate([recorded, (particle_total - jnp.sum(recorded, axis=1))[:, None, :]], axis=1)
+    part = jnp.asarray(part_of_body(scene))[jnp.argmin(distance, axis=1)]
+    nearest = jax.nn.one_hot(part, n_parts, dtype=pair_part.dtype)
+    return per + nearest[..., None] * pair_part[:, None, :]
 
 
-def accumulate(scene, records, contact_impulse, body_acc, position, mass, pressure, walls, time, dt):
+def accumulate(scene, records, contact_impulse, part_acc, position, mass, pressure, walls, time, dt):
     """Add one step's wall impulses.
 
     Args:
       records, contact_impulse: the running record (see :func:`initial_records`).
-      body_acc: (N, B, D) acceleration of each particle due to each wall body, m/s^2.
+      part_acc: (N, P, D) acceleration of each particle due to each part
+        (:func:`part_accelerations`), m/s^2.
       position (N, D), mass (N,), pressure (N,): the state the forces were evaluated at.
       walls: (distance (N, B), normal (N, B, D)) at that state.
       time: the time of that state, s.  dt: step, s.
 
     Returns:
-      (records, contact_impulse) updated.
+      (records, contact_impulse) updated.  Part ``other``'s normal force is taken along
+    the normal of its nearest wall (exact away from the corners where two of its walls meet)
+    and it has one bin, its sum.
     """
     parts = layout(scene)
+    rec, other = list(recorded_bodies(scene)), list(other_bodies(scene))
     d, n = walls
-    n_parts = len(parts)
+    n_rec, dim = len(rec), scene.dim
     nb = records["impulse"].shape[1]
-    force = -mass[:, None, None] * body_acc                     # (N, B, D) on the body
-    normal = -jnp.sum(force * n, axis=-1)                       # (N, B), > 0 pushing into the body
-    contact = position[:, None, :] - d[..., None] * n
-    seg = (_bin_index(parts, contact) + nb * jnp.arange(n_parts)[None, :]).reshape(-1)
-    total = n_parts * nb
-    dim = scene.dim
-    # force and normal force binned in one scatter (each scatter is a serial loop on CPU)
-    packed = jnp.concatenate([force, normal[..., None]], axis=-1).reshape(-1, dim + 1)
-    binned = jax.ops.segment_sum(packed, seg, total).reshape(n_parts, nb, dim + 1)
-    bin_force, bin_normal = binned[..., :dim], binned[..., dim]
-    near = d < scene.smoothing_length
-    wall_p = jnp.where(near, pressure[:, None], 0.0).reshape(-1)
-    bin_p = jax.ops.segment_max(wall_p, seg, total).reshape(n_parts, nb)
-    part_force = jnp.sum(force, axis=0)                         # (B, D)
+    d_p, n_p = d[:, rec], n[:, rec]                              # (N, R), (N, R, D)
+    if other:
+        d_o = d[:, other]
+        k = jnp.argmin(d_o, axis=1)
+        n_o = jnp.take_along_axis(n[:, other], k[:, None, None], axis=1)
+        d_p = jnp.concatenate([d_p, jnp.min(d_o, axis=1)[:, None]], axis=1)
+        n_p = jnp.concatenate([n_p, n_o], axis=1)
+    force = -mass[:, None, None] * part_acc                      # (N, P, D) on the part
+    normal = -jnp.sum(force * n_p, axis=-1)                      # (N, P), > 0 pushing into it
+    near = d_p < scene.smoothing_length
+    wall_p = jnp.where(near, pressure[:, None], 0.0)             # (N, P)
+    bin_force = jnp.zeros((0, nb, dim), force.dtype)
+    bin_normal = bin_p = jnp.zeros((0, nb), force.dtype)
+    if n_rec:
+        contact = position[:, None, :] - d_p[:, :n_rec, None] * n_p[:, :n_rec]
+        seg = (_bin_index(parts[:n_rec], contact) + nb * jnp.arange(n_rec)[None, :]).reshape(-1)
+        # force and normal force binned in one scatter (each scatter is a serial loop on CPU)
+        packed = jnp.concatenate([force[:, :n_rec], normal[:, :n_rec, None]], axis=-1).reshape(-1, dim + 1)
+        binned = jax.ops.segment_sum(packed, seg, n_rec * nb).reshape(n_rec, nb, dim + 1)
+        bin_force, bin_normal = binned[..., :dim], binned[..., dim]
+        bin_p = jax.ops.segment_max(wall_p[:, :n_rec].reshape(-1), seg, n_rec * nb).reshape(n_rec, nb)
+    if other:
+        first = lambda v: jnp.zeros((1, nb) + v.shape, v.dtype).at[0, 0].set(v)   # the one bin
+        bin_force = jnp.concatenate([bin_force, first(jnp.sum(force[:, -1], axis=0))])
+        bin_normal = jnp.concatenate([bin_normal, first(jnp.sum(normal[:, -1]))])
+        bin_p = jnp.concatenate([bin_p, first(jnp.max(wall_p[:, -1]))])
+    part_force = jnp.sum(force, axis=0)                         # (P, D)
     mag = jnp.sqrt(jnp.sum(part_force**2, axis=-1))
     new_peak = mag > records["peak_force"]
     out = {
@@ -161,8 +228,12 @@ def accumulate(scene, records, contact_impulse, body_acc, position, mass, pressu
 
 # ------------------------------------------------------------------ losses (differentiable)
 def part_index(scene, name: str) -> int:
-    names = [b.name for b in scene.walls]
+    """Index of part ``name`` in the record (see :func:`layout`)."""
+    names = [p.name for p in layout(scene)]
     if name not in names:
+        if name in [b.name for b in scene.walls]:
+            raise KeyError(f"impulse: the wall {name!r} is recorded within the part {OTHER!r}, not on its own; "
+                           f"list it in impulse.parts (or set impulse.parts: all)")
         raise KeyError(f"impulse: no wall part named {name!r}; parts are {', '.join(names)}")
     return names.index(name)
 
@@ -267,6 +338,9 @@ def to_dataset(scene, records, contact_impulse=None, particle_id=None):
             s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(zs)))])
             ds.coords[f"{key}_arc_length"] = (f"{key}_x", s, {"units": "m", "long_name": "arc length along the shore"})
             ds.coords[f"{key}_surface_z"] = (f"{key}_x", zs, {"units": "m", "long_name": "shore height"})
+    if other_bodies(scene):
+        ds.attrs["other"] = ("the walls recorded together as the part 'other' (one bin, its sum): "
+                             + ", ".join(scene.walls[k].name for k in other_bodies(scene)))
     ds.attrs["shore"] = _safe_shore(scene)
     ds.attrs["title"] = f"sphjax shore-impulse record of scene {scene.name}"
     return ds
@@ -299,7 +373,7 @@ def summary(scene, records) -> str:
     """A few lines: total and peak impulse per part."""
     rec = {k: np.asarray(v) for k, v in records.items()}
     lines = []
-    for k, b in enumerate(scene.walls):
+    for k, b in enumerate(layout(scene)):
         tot = rec["normal_impulse"][k].sum()
         if tot == 0 and rec["peak_force"][k] == 0:
             continue

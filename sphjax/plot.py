@@ -136,9 +136,17 @@ def impulse_heatmap(run_dir, part: str | None = None, out=None):
         raise ConfigError(f"{str(run_dir)!r} has no impulse.nc (list the 'impulse' effect in the scene)")
     with xr.open_dataset(path) as imp:
         parts = [str(p) for p in imp["part"].values]
-        part = part or imp.attrs.get("shore") or parts[int(np.argmax(imp["peak_force"].values))]
+        binned = [p for p in parts if imp[f"{p.replace('.', '_')}_normal_impulse"].ndim > 0]
+        if not part and not imp.attrs.get("shore") and not binned:
+            raise ConfigError(f"{str(path)!r} has no part with surface bins (only {', '.join(parts)}); "
+                              "name walls in the scene's impulse.parts to map them")
+        peak = imp["peak_force"].sel(part=binned).values if binned else None
+        part = part or imp.attrs.get("shore") or binned[int(np.argmax(peak))]
         if part not in parts:
             raise ConfigError(f"impulse.nc has no part {part!r}; parts are {', '.join(parts)}")
+        if part not in binned:
+            raise ConfigError(f"impulse.nc: part {part!r} has no surface bins (one sum over several walls); "
+                              f"choose one of {', '.join(binned) or 'none'}")
         key = part.replace(".", "_")
         var = imp[f"{key}_normal_impulse"]
         dims = var.dims

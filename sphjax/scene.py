@@ -204,6 +204,21 @@ def _region_bounds(region, lower, upper):
     return np.asarray(lower, float), np.asarray(upper, float)
 
 
+def _check_impulse_parts(conf, names: list[str]) -> None:
+    """The walls that ``impulse.shore`` and ``impulse.parts`` name must exist."""
+    from sphjax.impulse import OTHER
+    known = ", ".join(names)
+    if OTHER in names:
+        raise ConfigError(f"impulse: a wall named {OTHER!r} clashes with the record's part of that name "
+                          "(the walls not recorded on their own); rename the solid")
+    if conf.shore is not None and conf.shore not in names:
+        raise ConfigError(f"impulse.shore: no wall named {conf.shore!r}; the walls are {known}")
+    if isinstance(conf.parts, list):
+        for k, name in enumerate(conf.parts):
+            if name not in names:
+                raise ConfigError(f"impulse.parts.{k}: no wall named {name!r}; the walls are {known}")
+
+
 def build_scene(conf: SceneConfig) -> Scene:
     """Turn a validated config into a Scene: fill the fluid, derive h, c0, mass and dt.
 
@@ -392,6 +407,8 @@ def build_scene(conf: SceneConfig) -> Scene:
     elif not all(periodic):
         # without walls nothing keeps particles in; accept only for fully periodic domains
         pass
+    if "impulse" in conf.effects:
+        _check_impulse_parts(conf.impulse, [w.name for w in walls])
 
     vol = volumes[0]
     return Scene(config=conf, dim=dim, dtype=conf.dtype, spacing=dx, smoothing_length=h, volume=vol,

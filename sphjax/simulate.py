@@ -335,9 +335,9 @@ class Simulation:
                           time=(mid.step + 1).astype(dt.dtype) * dt, step=mid.step + 1)
         if s.has("impulse"):
             with jax.named_scope("effect.impulse"):
-                body_acc = impulse.body_accelerations(aux["wall_acceleration"], aux["wall_pair_acceleration"],
-                                                      aux["walls"][0])
-                records, contact = impulse.accumulate(s, mid.records, mid.contact_impulse, body_acc,
+                part_acc = impulse.part_accelerations(s, aux["wall_acceleration"], aux["wall_particle_acceleration"],
+                                                      aux["wall_pair_acceleration"], aux["walls"][0])
+                records, contact = impulse.accumulate(s, mid.records, mid.contact_impulse, part_acc,
                                                       x, mid.mass, p_eval, aux["walls"], new.time, dt)
                 new = new.replace(records=records, contact_impulse=contact)
         if any(hasattr(eff, "shift_pair") for eff in self.effects):

@@ -31,7 +31,7 @@ def pytest_configure(config):
     SPHJAX_TEST_COMPILATION_CACHE=0 to compile everything (the CLI's own cache in
     ~/.cache is then off too), or JAX_COMPILATION_CACHE_DIR to choose the folder.
     """
-    if os.environ.get("SPHJAX_TEST_COMPILATION_CACHE", "1") == "0" or config.cache is None:
+    if os.environ.get("SPHJAX_TEST_COMPILATION_CACHE", "1") == "0" or getattr(config, "cache", None) is None:
         os.environ["SPHJAX_COMPILATION_CACHE"] = "0"
         return
     folder = sphjax.enable_compilation_cache(config.cache.mkdir("xla_compilation_cache"), COMPILATION_CACHE_BYTES)

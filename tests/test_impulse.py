@@ -35,7 +35,7 @@ def tank_dict(t_end=0.3, **over):
         "particles": {"spacing": 0.02, "hdx": 2.0},
         "kernels": {"default": "wendland_c2"},
         "effects": EFFECTS, "gravity": [0.0, -9.81],
-        "impulse": {"bin_size": 0.1},
+        "impulse": {"bin_size": 0.1, "parts": "all"},      # each face of the box on its own
         "solver": {"t_end": t_end, "frame_interval": t_end / 2},
     }
     raw.update(over)
@@ -68,20 +68,20 @@ def test_tank_at_rest_pushes_its_weight_into_the_floor_and_rho_g_h2_over_2_into_
     T = result.frames["time"][-1]
     rho, g = scene.eos.rest_density, 9.81
     rec = result.records
-    names = [b.name for b in scene.walls]
-    floor = rec["normal_impulse"][names.index("domain.lower.1")]
+    part = lambda name: impulse.part_index(scene, name)
+    floor = rec["normal_impulse"][part("domain.lower.1")]
     weight = scene.mass * scene.n_particles * g * T
     assert floor.sum() == pytest.approx(weight, rel=0.01)
     # interior floor bins carry rho g H (bin width) T each
-    bins = floor[: impulse.layout(scene)[names.index("domain.lower.1")].n_bins]
+    bins = floor[: impulse.layout(scene)[part("domain.lower.1")].n_bins]
     assert np.allclose(bins[1:-1], rho * g * H * 0.1 * T, rtol=0.03)
     side = rho * g * H**2 / 2 * T
     for wall in ("domain.lower.0", "domain.upper.0"):
-        assert rec["normal_impulse"][names.index(wall)].sum() == pytest.approx(side, rel=0.05)
-    assert rec["normal_impulse"][names.index("domain.upper.1")].sum() == 0.0     # the lid is dry
+        assert rec["normal_impulse"][part(wall)].sum() == pytest.approx(side, rel=0.05)
+    assert rec["normal_impulse"][part("domain.upper.1")].sum() == 0.0     # the lid is dry
     # peak wall pressure in the lowest side-wall bin: hydrostatic rho g (H - z) at the
     # particles within h of the wall, z >= dx/2
-    lowest = rec["peak_pressure"][names.index("domain.lower.0")][0]
+    lowest = rec["peak_pressure"][part("domain.lower.0")][0]
     assert lowest == pytest.approx(rho * g * (H - 0.01), rel=0.06)
 
 
@@ -96,14 +96,61 @@ def test_dam_break_impact_balances_momentum():
     (to 1 %: the projection safety net at the walls does not conserve momentum)."""
     scene = sphjax.build_scene(sphjax.parse_config(dam_break_dict(
         spacing=0.0057, t_end=0.25, frame=0.125,
-        effects=["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"])))
+        effects=["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"],
+        impulse={"shore": "domain.upper.0"})))
     result = sphjax.run(scene)
     total, expected = _balance(scene, result)
     assert np.abs(total - expected).max() < 0.01 * np.abs(expected).max()
-    names = [b.name for b in scene.walls]
-    far = result.records["normal_impulse"][names.index("domain.upper.0")].sum()
+    assert [p.name for p in impulse.layout(scene)] == ["domain.upper.0", "other"]   # the shore, the rest
+    far = result.records["normal_impulse"][impulse.part_index(scene, "domain.upper.0")].sum()
     assert far > 0.0                                                        # the surge hit it
-    assert result.records["peak_force_time"][names.index("domain.upper.0")] > 2 * A / np.sqrt(2 * 9.81 * 2 * A)
+    assert result.records["peak_force_time"][impulse.part_index(scene, "domain.upper.0")] > 2 * A / np.sqrt(2 * 9.81 * 2 * A)
+
+
+def test_walls_not_recorded_on_their_own_make_one_part_and_change_nothing_else():
+    """Default ``impulse.parts``: a solid is a part of its own and the four faces of the
+    box are one part, ``other``.  The record is an observer, so the run is the one that
+    ``parts: all`` gives: the solid's bins and totals agree with it to round-off, and
+    ``other``'s total impulse and peak pressure are those of the four faces together."""
+    effects = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"]
+    raw = dam_break_dict(spacing=0.0057, t_end=0.25, frame=0.125, effects=effects,
+                         solids=[{"name": "block", "shape": {"type": "box", "lower": [2.5 * A, -0.1],
+                                                                      "upper": [2.8 * A, 0.4 * A]}}])
+    runs = {}
+    for parts in (None, "all"):
+        scene = sphjax.build_scene(sphjax.parse_config({**raw, "impulse": {"parts": parts}}))
+        runs[parts] = scene, sphjax.run(scene)
+    (lumped, r1), (split, r2) = runs[None], runs["all"]
+    assert [p.name for p in impulse.layout(lumped)] == ["block", "other"]
+    assert len(impulse.layout(split)) == 5
+    np.testing.assert_allclose(r1.frames["position"][-1], r2.frames["position"][-1], rtol=0, atol=1e-6)
+    k1, k2 = impulse.part_index(lumped, "block"), impulse.part_index(split, "block")
+    for key in ("impulse", "normal_impulse", "peak_pressure", "total_impulse", "peak_force"):
+        ref = r2.records[key][k2]
+        np.testing.assert_allclose(r1.records[key][k1], ref, rtol=1e-4, atol=1e-5 * np.abs(ref).max(), err_msg=key)
+    assert r1.records["normal_impulse"][k1].sum() > 0.1 * r2.records["normal_impulse"].sum()    # it was hit
+    faces = [impulse.part_index(split, b.name) for b in split.walls if b.kind == "plane"]
+    other = impulse.part_index(lumped, "other")
+    total = r2.records["total_impulse"][faces].sum(0)
+    np.testing.assert_allclose(r1.records["total_impulse"][other], total, rtol=0, atol=1e-4 * np.abs(total).max())
+    assert r1.records["peak_pressure"][other][0] == pytest.approx(r2.records["peak_pressure"][faces].max(), rel=1e-5)
+    # its normal impulse takes each particle's force along its nearest face's normal: the
+    # faces' sum but for the particles in the corners
+    assert r1.records["normal_impulse"][other].sum() == pytest.approx(r2.records["normal_impulse"][faces].sum(),
+                                                                     rel=0.05)
+    ds = impulse.to_dataset(lumped, r1.records)
+    assert float(ds["other_normal_impulse"]) == pytest.approx(float(r1.records["normal_impulse"][other].sum()))
+    assert "domain.lower.1" in ds.attrs["other"]
+    with pytest.raises(KeyError, match="recorded within the part 'other'"):
+        impulse.part_index(lumped, "domain.upper.0")
+
+
+def test_impulse_parts_must_name_walls():
+    for over, key in (({"parts": ["block", "pier"]}, "impulse.parts.1"), ({"shore": "pier"}, "impulse.shore")):
+        with pytest.raises(sphjax.config.ConfigError, match=key.replace(".", r"\.") + ": no wall named 'pier'"):
+            sphjax.build_scene(sphjax.parse_config(tank_dict(
+                solids=[{"name": "block", "shape": {"type": "box", "lower": [0.3, -0.1], "upper": [0.4, 0.1]}}],
+                impulse=over)))
 
 
 def test_record_is_absent_unless_listed():
@@ -137,10 +184,11 @@ def test_cli_writes_impulse_nc_in_metres(tmp_path):
 def test_losses_total_peak_and_protected(tank):
     scene, result = tank
     prot = scene.config.model_copy(update={"impulse": sphjax.config.Impulse(
-        bin_size=0.1, shore="domain.lower.1", protected=sphjax.config.Protected(lower=[0.2], upper=[0.4]))})
+        bin_size=0.1, shore="domain.lower.1", protected=sphjax.config.Protected(lower=[0.2], upper=[0.4]),
+        parts="all")})
     s2 = sphjax.build_scene(prot)
     rec = {k: np.asarray(v) for k, v in result.records.items()}
-    floor = rec["normal_impulse"][[b.name for b in s2.walls].index("domain.lower.1")]
+    floor = rec["normal_impulse"][impulse.part_index(s2, "domain.lower.1")]
     assert float(impulse.shore_impulse(s2, rec, "total")) == pytest.approx(floor.sum(), rel=1e-6)
     assert float(impulse.shore_impulse(s2, rec, "protected")) == pytest.approx(floor[2:4].sum(), rel=1e-6)
     peak = float(impulse.shore_impulse(s2, rec, "peak"))
@@ -163,7 +211,8 @@ def test_piston_wavemaker_impulse_balances_and_gives_the_wave_its_momentum():
                                # the kernel these numbers were measured with (the config has used
                                # the quintic spline since 2026-12-18: the balance holds as well, but
                                # its paddle / floor split differs, paddle - far = 7.49 > dP_x 7.46)
-                               "kernels.default=wendland_c2", "effects=" + json.dumps(effects)])
+                               "kernels.default=wendland_c2", "effects=" + json.dumps(effects),
+                               'impulse.parts=["wavemaker", "domain.upper.0"]'])
     result = sphjax.run(scene)
     total, expected = _balance(scene, result)
     T = result.frames["time"][-1]
@@ -173,9 +222,8 @@ def test_piston_wavemaker_impulse_balances_and_gives_the_wave_its_momentum():
     assert abs(total[1] - expected[1]) < 1e-3 * abs(expected[1])
     assert abs(total[0] - expected[0]) < 0.01 * wave_momentum
     assert dp_x == pytest.approx(wave_momentum, rel=0.05)
-    names = [b.name for b in scene.walls]
-    paddle = result.records["normal_impulse"][names.index("wavemaker")].sum()
-    far = result.records["normal_impulse"][names.index("domain.upper.0")].sum()
+    paddle = result.records["normal_impulse"][impulse.part_index(scene, "wavemaker")].sum()
+    far = result.records["normal_impulse"][impulse.part_index(scene, "domain.upper.0")].sum()
     assert far == pytest.approx(rho * g * d**2 / 2 * T, rel=0.05)
     # the paddle out-pushes the far wall; the rest of dP_x (1.3 of 7.6 N s/m) is the
     # tangential part of the walls' pressure continuation, booked to the floor

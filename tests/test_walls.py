@@ -79,7 +79,8 @@ def test_body_axis_layout_is_the_same_maths(variant):
         extra = {"effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
                              "impulse"],
                  "density": {"method": "continuity"}, "walls": {"stagnation_continuity": True},
-                 "artificial_viscosity": {"alpha": 0.05, "beta": 2.0}}
+                 "artificial_viscosity": {"alpha": 0.05, "beta": 2.0},
+                 "impulse": {"parts": "all"}}           # every wall's per-body split, both layouts
     else:
         extra = {"effects": ["gravity", "pressure", "viscosity.laminar", "walls"],
                  "material": {"viscosity": 1e-3}, "walls": {"no_slip": True}}

@@ -58,6 +58,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from sphjax.impulse import recorded_bodies
+
 from sphjax.effects.base import Effect
 from sphjax.geometry.sdf import safe_norm, shape_sdf
 
@@ -625,12 +627,22 @@ class Walls(Effect):
             if cont is not None:
                 out["wall_continuity"] = cont
         if scene.has("impulse"):
-            # per body, for the impulse record.  XLA:CPU recomputes every body's terms in
-            # this second consumer (+17 % flops in the 2D beach's rates); optimization
-            # barriers do not stop it (they are gone from the compiled module), and summing
-            # the total from the stack instead made it worse (+27 %)
-            out["wall_acceleration"] = (jnp.transpose(jnp.stack(acc_k, -1), (1, 0, 2)) if _body_axis(scene)
-                                        else _stack_bodies(acc_b))
+            # per recorded wall (impulse.parts), for the impulse record, and the total, from
+            # which the record takes the share of the walls it lumps together.  XLA:CPU
+            # recomputes each split-out body's terms in this second consumer (+17 % flops in
+            # the 2D beach's rates with all five walls split out); optimization barriers do
+            # not stop it (they are gone from the compiled module), and summing the total
+            # from the stack instead made it worse (+27 %), so only the walls the record
+            # needs one by one are split out
+            rec = list(recorded_bodies(scene))
+            out["wall_particle_acceleration"] = out["acceleration"]
+            if not rec:
+                out["wall_acceleration"] = jnp.zeros((d.shape[0], 0, scene.dim), d.dtype)
+            elif _body_axis(scene):
+                out["wall_acceleration"] = jnp.transpose(jnp.stack([a[jnp.asarray(rec)] for a in acc_k], -1),
+                                                         (1, 0, 2))
+            else:
+                out["wall_acceleration"] = _stack_bodies([acc_b[k] for k in rec])
         if gain is not None:
             out["wall_gain"] = gain
         return out
