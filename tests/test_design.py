@@ -140,6 +140,13 @@ def test_bad_design_config_names_the_key(tmp_path):
     path = _study(tmp_path, structure="pier")
     with pytest.raises(sphjax.config.ConfigError, match="no solid named 'pier'"):
         design.load_study(path)
+    # the loss's part must be recorded on its own (the scene's shore is; the floor is in 'other')
+    path = _study(tmp_path, loss={"part": "domain.lower.1"})
+    with pytest.raises(sphjax.config.ConfigError, match="loss.part: .*'domain.lower.1' is recorded within the part 'other'"):
+        design.load_study(path)
+    path = _study(tmp_path, loss={"part": "pier"})
+    with pytest.raises(sphjax.config.ConfigError, match="loss.part: .*no wall part named 'pier'"):
+        design.load_study(path)
 
 
 @pytest.mark.slow
