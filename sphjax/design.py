@@ -197,12 +197,8 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
         # reverse mode of the wall terms is 1.4-1.6x faster written over the body axis
         sconf = sconf.model_copy(update={"walls": sconf.walls.model_copy(update={"body_axis": True})})
     scene = build_scene(sconf)
-    part = conf.loss.part or (impulse.shore_name(scene) if sconf.impulse.shore or sconf.coast else None)
-    if part is None:
-        raise ConfigError(f"{path}: loss.part: name the wall whose impulse is the loss (the scene "
-                          f"{conf.scene} has no coast and no impulse.shore)")
-    try:
-        impulse.part_index(scene, part)
+    try:        # the loss's part (default: the shore) must be one the record keeps on its own
+        impulse.part_index(scene, conf.loss.part or impulse.shore_name(scene))
     except KeyError as e:
         raise ConfigError(f"{path}: loss.part: {e.args[0]}") from None
     return Study(conf, scene, path, dump)

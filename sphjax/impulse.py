@@ -207,7 +207,7 @@ def accumulate(scene, records, contact_impulse, part_acc, position, mass, pressu
         bin_force, bin_normal = binned[..., :dim], binned[..., dim]
         bin_p = jax.ops.segment_max(wall_p[:, :n_rec].reshape(-1), seg, n_rec * nb).reshape(n_rec, nb)
     if other:
-        first = lambda v: jnp.zeros((1, nb) + v.shape, v.dtype).at[0, 0].set(v)   # the one bin
+        first = lambda v: jnp.pad(v[None, None], ((0, 0), (0, nb - 1)) + ((0, 0),) * v.ndim)   # the one bin
         bin_force = jnp.concatenate([bin_force, first(jnp.sum(force[:, -1], axis=0))])
         bin_normal = jnp.concatenate([bin_normal, first(jnp.sum(normal[:, -1]))])
         bin_p = jnp.concatenate([bin_p, first(jnp.max(wall_p[:, -1]))])

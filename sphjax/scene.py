@@ -16,6 +16,7 @@ from sphjax.config import ConfigError, SceneConfig
 from sphjax.eos import EquationOfState
 from sphjax.fluid import fill_region
 from sphjax.geometry.sdf import shape_sdf
+from sphjax.impulse import OTHER
 from sphjax.kernels import Kernel, get_kernel
 from sphjax.waves import (goring_paddle, read_paddle_series, solitary_celerity, solitary_surface,
                           solitary_velocity)
@@ -206,7 +207,6 @@ def _region_bounds(region, lower, upper):
 
 def _check_impulse_parts(conf, names: list[str]) -> None:
     """The walls that ``impulse.shore`` and ``impulse.parts`` name must exist."""
-    from sphjax.impulse import OTHER
     known = ", ".join(names)
     if OTHER in names:
         raise ConfigError(f"impulse: a wall named {OTHER!r} clashes with the record's part of that name "
