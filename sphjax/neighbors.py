@@ -296,16 +296,20 @@ class NeighbourSystem:
         # slot s of a particle lies in range r where cum_end[r-1] <= s < cum_end[r]; its
         # candidate is s + start_r - cum_begin_r: `bases` holds start_r - cum_begin_r and
         # `ends` cum_end_r, each (N,) per range
-        cum = jnp.zeros(n_part, jnp.int32)
-        bases, ends = [], []
-        for s0, ln in zip(starts, lengths):
-            bases.append(s0 - cum)
-            cum = cum + ln
-            ends.append(cum)
-        total = cum
-        # materialise the per-particle range data: XLA would otherwise recompute it for
-        # every one of the C slots of a particle inside the (N, C) loops below
-        bases, ends, total = _materialise((bases, ends, total))
+        # the ranges' cumulative lengths as one cumsum over the (R, N) stacks: a chain of R
+        # additions gave XLA one fused copy of the whole chain (and of every range's
+        # gathers) in each of the 2R + 1 materialised consumers, O(R^2) fused code (the 3D
+        # periodic build of tests/test_neighbors.py, R = 98: 110k HLO lines and 30 s to
+        # compile, against 27k and 7 s; the 2D builds, R <= 4, are unchanged, and the 3D
+        # dam break's build, R = 25, runs 0-3 % slower)
+        starts, lengths = _materialise((jnp.stack(starts), jnp.stack(lengths)))
+        ends = jnp.cumsum(lengths, axis=0, dtype=jnp.int32)
+        bases = starts - (ends - lengths)
+        # materialise the per-particle range data, one (N,) array per range: XLA would
+        # otherwise recompute it for every one of the C slots of a particle inside the (N, C)
+        # loops below (slices of one (R, N) array instead run the 3D build 50 % slower)
+        bases, ends = _materialise(([b for b in bases], [e for e in ends]))
+        total = ends[-1]
 
         def candidate(slot, owner=None):
             """Sorted candidate index of slots: (N, S) slots of every particle, or (M,)

@@ -15,8 +15,13 @@ from sphjax.cli import main as cli_main
 from sphjax.geometry import sdf
 
 
-def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True):
+def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=None):
     """A solitary wave (H/d = 0.2) over a submerged mound towards the far wall (the shore).
+
+    ``body_axis``: walls.body_axis.  The reverse-mode tests set it, as ``design.load_study``
+    does for a pathwise study: it is the layout whose gradient the studies use, and it
+    compiles ~30 % faster (the same maths as the per-body lists to round-off:
+    tests/test_walls.py::test_body_axis_layout_is_the_same_maths).
 
     ``tension``: eos.allow_tension.  The no-tension clamp (p >= 0, rho >= rho0) makes the
     objective piecewise smooth with kinks wherever a free-surface particle crosses rho0, so
@@ -32,7 +37,8 @@ def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True):
             "eos": {"max_speed": 1.0, "allow_tension": tension},
             "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"],
             "gravity": [0, -9.81], "impulse": {"shore": "domain.upper.0"},
-            "solver": {"t_end": t_end, "frame_interval": t_end / 5, "dt_factor": 0.4}}
+            "solver": {"t_end": t_end, "frame_interval": t_end / 5, "dt_factor": 0.4},
+            **({} if body_axis is None else {"walls": {"body_axis": body_axis}})}
 
 
 @pytest.mark.slow
@@ -41,9 +47,15 @@ def test_shore_impulse_gradient_matches_central_differences():
     checkpointed rollout agrees with central differences (step 6e-6 m) to 5 % in every
     component (measured: 0.3 %, 0.05 %, 0.4 %)."""
     jax.config.update("jax_enable_x64", True)
-    scene = sphjax.build_scene(sphjax.parse_config(wave_dict()))
+    _reverse_mode_matches_central_differences(wave_dict(body_axis=True), eps=6e-6)
+
+
+def _reverse_mode_matches_central_differences(raw, eps, structure=None):
+    """The loss's reverse-mode gradient in the mound's centre, crest height and crest width
+    agrees with central differences of step ``eps`` to 5 % in every component."""
+    scene = sphjax.build_scene(sphjax.parse_config(raw))
     assert scene.n_frames * scene.steps_per_frame >= 200
-    f = design.loss_fn(scene)
+    f = design.loss_fn(scene, structure=structure)
     p0 = scene.initial_params()
     names = ("center", "crest_height", "crest_width")
     v0 = {k: p0["solids"]["breakwater"][k] for k in names}
@@ -51,7 +63,6 @@ def test_shore_impulse_gradient_matches_central_differences():
     value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)
     assert np.isfinite(float(value)) and float(value) > 0
     lj = sphjax.jit(loss)
-    eps = 6e-6
     for k in names:
         fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
         ad = float(np.sum(grad[k]))
@@ -73,23 +84,9 @@ def test_masked_shore_impulse_gradient_matches_central_differences():
     micrometre scales (the partly massive particles within half a spacing of the
     structure): central differences at 3e-6 m and 1e-5 m are not the local slope."""
     jax.config.update("jax_enable_x64", True)
-    raw = wave_dict()
+    raw = wave_dict(body_axis=True)
     raw["solids"][0]["shape"].update(center=[0.3833], crest_height=0.0613, crest_width=0.0217)
-    scene = sphjax.build_scene(sphjax.parse_config(raw))
-    assert scene.n_frames * scene.steps_per_frame >= 200
-    f = design.loss_fn(scene, structure="breakwater")
-    p0 = scene.initial_params()
-    names = ("center", "crest_height", "crest_width")
-    v0 = {k: p0["solids"]["breakwater"][k] for k in names}
-    loss = lambda v: f(design.with_variables(p0, "breakwater", v))
-    value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)
-    assert np.isfinite(float(value)) and float(value) > 0
-    lj = sphjax.jit(loss)
-    eps = 1e-6
-    for k in names:
-        fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
-        ad = float(np.sum(grad[k]))
-        assert abs(ad - float(fd)) <= 0.05 * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
+    _reverse_mode_matches_central_differences(raw, eps=1e-6, structure="breakwater")
 
 
 def test_mound_area_and_sdf():
@@ -211,7 +208,8 @@ def test_truncated_horizon_gradient(tmp_path):
     rounding; one frame per window leaves the loss unchanged but changes its gradient
     (the cut is applied) and keeps it finite.  Slow only by its three reverse-mode
     compiles (~45 s each on a shared 2-core machine)."""
-    scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02)))
+    scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02,
+                                                             body_axis=True)))
     p0 = scene.initial_params()
     v0 = {"crest_height": p0["solids"]["breakwater"]["crest_height"]}
 
@@ -286,12 +284,13 @@ def test_slide_along_removes_only_the_component_that_spends_more():
 def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path):
     """A study whose neighbour buffers are far too small re-allocates them and records the
     same iteration as one allocated large enough from the start (the re-jitted gradient
-    must use the new buffers, not a cached trace holding the old ones).  A quarter of the
-    head-room needed: the first rollout overflows at 0.25, 0.375 and 0.56 and runs at 0.84
-    (each re-allocation is a recompile; starting at 0.05 took seven)."""
+    must use the new buffers, not a cached trace holding the old ones).  A capacity factor
+    of 0.375, under half the head-room needed: the first rollout overflows at 0.375 and
+    0.56 and runs at 0.84 (each re-allocation is a recompile; starting at 0.25 took three,
+    at 0.05 seven)."""
     path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
     results = {}
-    for tag, factor in (("small", 0.25), ("ok", None)):
+    for tag, factor in (("small", 0.375), ("ok", None)):
         logs = []
         design.run_study(design.load_study(path), tmp_path / tag, progress=False, log=logs.append,
                          capacity_factor=factor)
@@ -299,7 +298,7 @@ def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path)
             results[tag] = (float(ds["loss"][0]), float(ds["grad_crest_height"].values.ravel()[0]),
                             int(ds["status"][0]), logs)
     (loss_small, g_small, status_small, logs), (loss_ok, g_ok, _, _) = results["small"], results["ok"]
-    assert sum("re-allocating" in line for line in logs) >= 2        # measured: 3, all in the first rollout
+    assert sum("re-allocating" in line for line in logs) >= 2        # measured: 2, both in the first rollout
     assert status_small == 0
     assert loss_small == pytest.approx(loss_ok, rel=1e-5) and g_small == pytest.approx(g_ok, rel=1e-4, abs=1e-7)
 

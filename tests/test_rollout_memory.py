@@ -13,6 +13,7 @@ from conftest import dam_break_dict
 def _grad_memory(frames, steps, checkpoint, value=False):
     raw = dam_break_dict()
     raw["solver"]["checkpoint"] = checkpoint
+    raw["walls"] = {"body_axis": True}       # the layout of the design studies' gradients (compiles faster)
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     scene = dataclasses.replace(scene, steps_per_frame=steps)
     sim = build(scene)
