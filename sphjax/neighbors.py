@@ -302,13 +302,13 @@ class NeighbourSystem:
         # periodic build of tests/test_neighbors.py, R = 98: 110k HLO lines and 30 s to
         # compile, against 27k and 7 s; the 2D builds, R <= 4, are unchanged, and the 3D
         # dam break's build, R = 25, runs 0-3 % slower)
-        starts, lengths = _materialise((jnp.stack(starts), jnp.stack(lengths)))
+        starts, lengths = materialise((jnp.stack(starts), jnp.stack(lengths)))
         ends = jnp.cumsum(lengths, axis=0, dtype=jnp.int32)
         bases = starts - (ends - lengths)
         # materialise the per-particle range data, one (N,) array per range: XLA would
         # otherwise recompute it for every one of the C slots of a particle inside the (N, C)
         # loops below (slices of one (R, N) array instead run the 3D build 50 % slower)
-        bases, ends = _materialise(([b for b in bases], [e for e in ends]))
+        bases, ends = materialise(([b for b in bases], [e for e in ends]))
         total = ends[-1]
 
         def candidate(slot, owner=None):
@@ -346,7 +346,7 @@ class NeighbourSystem:
         mask = jnp.arange(row_capacity, dtype=jnp.int32)[None, :] < count[:, None]
         # partners beyond the K row slots: to the spill list, particle by particle
         extra = jnp.maximum(count - row_capacity, 0)
-        first = _materialise(jnp.cumsum(extra, dtype=jnp.int32) - extra)
+        first = materialise(jnp.cumsum(extra, dtype=jnp.int32) - extra)
         n_spill = jnp.sum(extra, dtype=jnp.int32)
         dest = jnp.where(near & (prefix > row_capacity), first[:, None] + prefix - row_capacity - 1, spill_capacity)
         dest = dest.reshape(-1)
@@ -514,7 +514,7 @@ def _row_prefix(flags, block: int = 64):
     return (inner + before[:, :, None]).reshape(n, nb * block)[:, :c].astype(jnp.int32)
 
 
-def _materialise(tree):
+def materialise(tree):
     """The (N, ...) arrays of ``tree``, computed once into memory.
 
     XLA:CPU fuses cheap per-particle arithmetic into every consumer, so per-particle

@@ -59,6 +59,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from sphjax.impulse import recorded_bodies
+from sphjax.neighbors import materialise
 
 from sphjax.effects.base import Effect
 from sphjax.geometry.sdf import safe_norm, shape_sdf
@@ -375,9 +376,18 @@ def _gain_from(lat, fields, ghost, tang):
     their tangential part ``tang``, nested lists [i][j] of (N,) arrays."""
     dim = len(ghost)
     eye = lambda i, j: 1.0 if i == j else 0.0
+    if dim == 3:
+        # fusion barriers: XLA:CPU otherwise copies the moment sums and the adjugate into
+        # each of K's nine components (the 3D coast's step: 12 fused loops of ~750
+        # instructions each); with them the 3D step runs ~10 % faster (tsunami_coast_3d,
+        # 20 steps, in-process A/B, 2026-12-18).  In 2D (four components) they made the
+        # design flume's forward rollout 4-13 % slower, so 2D goes without.
+        ghost, tang = materialise((ghost, tang))
     vol = fields["mass"] / fields["density"]
     fluid = [[lat.moment * eye(i, j) + vol * ghost[i][j] for j in range(dim)] for i in range(dim)]
     inv = _inverse_small(_floored(fluid, MOMENT_FLOOR * lat.moment))
+    if dim == 3:
+        inv = materialise(inv)
     return [[-vol * sum(tang[i][j] * inv[j][k] for j in range(dim)) for k in range(dim)] for i in range(dim)]
 
 
