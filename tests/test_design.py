@@ -207,7 +207,7 @@ def test_truncated_horizon_gradient(tmp_path):
     """smoothing.truncate: a window as long as the rollout is the full gradient, to
     rounding; one frame per window leaves the loss unchanged but changes its gradient
     (the cut is applied) and keeps it finite.  Slow only by its three reverse-mode
-    compiles (~45 s each on a shared 2-core machine)."""
+    compiles (~25 s each over the body axis on a shared 2-core machine)."""
     scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02,
                                                              body_axis=True)))
     p0 = scene.initial_params()
