@@ -301,14 +301,14 @@ class NeighbourSystem:
         # gathers) in each of the 2R + 1 materialised consumers, O(R^2) fused code (the 3D
         # periodic build of tests/test_neighbors.py, R = 98: 110k HLO lines and 30 s to
         # compile, against 27k and 7 s; the 2D builds, R <= 4, are unchanged, and the 3D
-        # dam break's build, R = 25, runs 0-3 % slower)
-        starts, lengths = materialise((jnp.stack(starts), jnp.stack(lengths)))
+        # dam break's build, R = 25, runs at the same speed)
+        starts, lengths = jnp.stack(starts), jnp.stack(lengths)
         ends = jnp.cumsum(lengths, axis=0, dtype=jnp.int32)
         bases = starts - (ends - lengths)
         # materialise the per-particle range data, one (N,) array per range: XLA would
         # otherwise recompute it for every one of the C slots of a particle inside the (N, C)
         # loops below (slices of one (R, N) array instead run the 3D build 50 % slower)
-        bases, ends = materialise(([b for b in bases], [e for e in ends]))
+        bases, ends = materialise((list(bases), list(ends)))
         total = ends[-1]
 
         def candidate(slot, owner=None):
@@ -515,7 +515,8 @@ def _row_prefix(flags, block: int = 64):
 
 
 def materialise(tree):
-    """The (N, ...) arrays of ``tree``, computed once into memory.
+    """The arrays of ``tree``, computed once into memory (an identity scatter along each
+    array's first axis, usually the particles).
 
     XLA:CPU fuses cheap per-particle arithmetic into every consumer, so per-particle
     values used inside (N, C) loops are recomputed C times; an identity scatter is a
