@@ -3,7 +3,8 @@ inside the jitted step (so it is differentiable and costs no host round trips).
 
 At each step the force a fluid particle exerts on wall body b is equal and opposite to
 the wall force it feels, F_ib = -m_i a_ib (the per-body split of the ``walls`` effect's
-acceleration); F_ib dt is accumulated
+acceleration, plus each wall's share of the ``wall_friction`` shear when the scene has
+it); F_ib dt is accumulated
 
 * per particle of contact (the normal impulse each particle dealt to each part),
 * into bins on the solid's surface, located by the contact point x_i - d_ib n_ib:
@@ -143,7 +144,7 @@ def _bin_index(parts, contact):
     return jnp.stack(cols, axis=1)
 
 
-def part_accelerations(scene, recorded, particle_total, pair_part, distance):
+def part_accelerations(scene, recorded, particle_total, pair_part, distance, friction=None):
     """Per-part wall acceleration (N, P, D).
 
     Args:
@@ -153,9 +154,16 @@ def part_accelerations(scene, recorded, particle_total, pair_part, distance):
       pair_part: (N, D) the walls' pair terms (the tangential pressure continuation, which
         has no per-body split), given to the part of each particle's nearest wall.
       distance: (N, B) distance to each wall.
+      friction: None, or (N, B) + (D,) the ``wall_friction`` shear of each wall body, added
+        to its part.
 
     Part ``other`` (if any) takes the per-particle term less the recorded walls' share."""
     n_parts = len(layout(scene))
+    if friction is not None:
+        rec = list(recorded_bodies(scene))
+        if rec:
+            recorded = recorded + friction[:, jnp.asarray(rec)]
+        particle_total = particle_total + jnp.sum(friction, axis=1)
     per = recorded
     if n_parts > recorded.shape[1]:
         per = jnp.concatenate([recorded, (particle_total - jnp.sum(recorded, axis=1))[:, None, :]], axis=1)

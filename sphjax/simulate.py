@@ -336,7 +336,8 @@ class Simulation:
         if s.has("impulse"):
             with jax.named_scope("effect.impulse"):
                 part_acc = impulse.part_accelerations(s, aux["wall_acceleration"], aux["wall_particle_acceleration"],
-                                                      aux["wall_pair_acceleration"], aux["walls"][0])
+                                                      aux["wall_pair_acceleration"], aux["walls"][0],
+                                                      friction=aux.get("wall_friction_acceleration"))
                 records, contact = impulse.accumulate(s, mid.records, mid.contact_impulse, part_acc,
                                                       x, mid.mass, p_eval, aux["walls"], new.time, dt)
                 new = new.replace(records=records, contact_impulse=contact)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import sphjax
+from sphjax import impulse
 from sphjax.config import ConfigError
 from sphjax.effects.friction import E_SMOOTH, KAPPA, friction_velocity
 
@@ -100,6 +101,59 @@ def test_the_floor_takes_the_log_law_stress_at_any_resolution(spacing, lattice, 
     acc0, _, _, _ = jax.jit(base.rates_fn)(params, state.position, vel, state.density, state.mass, nbrs)
     np.testing.assert_allclose(np.asarray(acc[:, 1]), np.asarray(acc0[:, 1]), atol=1e-9)
     assert float(jnp.max(acc[:, 0] - acc0[:, 0])) <= 0.0
+
+
+def _impulse_channel(spacing, effects):
+    """The channel of :func:`_channel` with gravity, pressure and the impulse record (the floor
+    as the shore, the lid as part ``other``)."""
+    raw = {"name": "friction_record", "dim": 2, "dtype": "float64",
+           "domain": {"lower": [0.0, 0.0], "upper": [LENGTH, 0.2], "periodic": [True, False]},
+           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [LENGTH, 0.1]}, "lattice": "square"}],
+           "particles": {"spacing": spacing, "hdx": 1.3}, "material": {"rest_density": 1000.0},
+           "eos": {"max_speed": 2.0}, "effects": list(effects), "gravity": [0.0, -9.81],
+           "wall_friction": {"roughness": 1e-3}, "impulse": {"shore": "domain.lower.1"},
+           "solver": {"t_end": 0.02, "frame_interval": 0.02}}
+    return sphjax.build_scene(sphjax.parse_config(raw, source="test_friction"))
+
+
+def test_the_impulse_record_holds_the_friction_and_balances_the_fluids_momentum():
+    """With wall_friction the record takes the shear's reaction: over a rollout of a sheared
+    layer the fluid's loss of x-momentum equals the x-impulse recorded on the walls, to
+    round-off (the pair forces conserve momentum and the floor's normal terms have no x part;
+    the record sums each step's end-of-step force, the kick-drift-kick's velocity the half
+    kicks, so the two differ by dt/2 (F_0 - F_n), which is added).  The bins' normal impulse,
+    which the design losses read, is the same as without friction."""
+    effects = ["gravity", "pressure", "walls", "wall_friction", "impulse"]
+    scene = _impulse_channel(0.02, effects)
+    sim = sphjax.build(scene)
+    params, state, nbrs = sim.init()
+    y = state.position[:, 1]
+    u = 0.08 / KAPPA * jnp.log(jnp.maximum(y, 1e-9) / (NU / (E_SMOOTH * 0.08) + 1e-3 / 30.0))
+    state = state.replace(velocity=jnp.stack([u, jnp.zeros_like(u)], -1))
+
+    def momentum_and_record(sim, state):
+        start = sim.prime_fn(params, state, nbrs)
+        end, _, _ = jax.jit(sim.frame_fn)(params, start, nbrs)
+        assert int(end.status) == 0
+        px = lambda st: float(jnp.sum(st.mass * st.velocity[:, 0]))
+        fx = lambda st: float(jnp.sum(st.mass * st.acceleration[:, 0]))
+        return px(start) - px(end), 0.5 * scene.dt * (fx(start) - fx(end)), end.records
+
+    lost, offset, records = momentum_and_record(sim, state)
+    assert float(jnp.sum(records["total_impulse"][:, 0])) == pytest.approx(lost + offset, rel=1e-9)
+    shore = impulse.part_index(scene, "domain.lower.1")
+    assert float(records["total_impulse"][shore, 0]) == pytest.approx(lost + offset, rel=1e-9)
+    # without friction the record balances too (the floor's tangential pressure continuation,
+    # on the shearing lattice, takes some x-momentum), and friction's share is about its
+    # stress rho u_tau^2 over the floor's length and the rollout
+    plain = sphjax.build(_impulse_channel(0.02, [e for e in effects if e != "wall_friction"]))
+    lost0, offset0, records0 = momentum_and_record(plain, state)
+    assert float(jnp.sum(records0["total_impulse"][:, 0])) == pytest.approx(lost0 + offset0, rel=1e-9)
+    t_end = scene.n_frames * scene.steps_per_frame * scene.dt
+    assert lost - lost0 == pytest.approx(1000.0 * 0.08**2 * LENGTH * t_end, rel=0.05)
+    # the floor's normal impulse is the same with and without the shear
+    np.testing.assert_allclose(np.asarray(records["normal_impulse"][shore]),
+                               np.asarray(records0["normal_impulse"][shore]), rtol=1e-3, atol=1e-9)
 
 
 def test_friction_gradients_match_central_differences_and_are_finite_at_rest():

@@ -24,8 +24,10 @@ parameters):
   a_i = -sum_b u_tau^2(u_t, y) phi(d_ib) u_t / |u_t|.
 
 Config ``wall_friction``: ``kinematic_viscosity`` nu (m^2/s, water 1.0e-6) and
-``roughness`` k_s (m, 0 for a smooth wall).  The stress acts on the fluid only: the
-impulse record holds the wall's normal load, not this shear.
+``roughness`` k_s (m, 0 for a smooth wall).  With the ``impulse`` effect the record
+includes this shear: each wall takes the reaction -m_i a_ib of its share (along the wall,
+so the bins' normal impulse, which the design losses read, does not change; the bins'
+impulse vectors, the parts' totals and their peak forces do).
 """
 from __future__ import annotations
 
@@ -92,4 +94,8 @@ class WallFriction(Effect):
         y = jnp.maximum(d, 0.25 * scene.spacing)
         u_tau = friction_velocity(speed, y, conf.kinematic_viscosity, conf.roughness)
         coef = u_tau * u_tau / speed * layer_weight(scene, d)                             # (N, B), 1/s
-        return {"acceleration": -jnp.sum(coef[..., None] * u_t, axis=1)}
+        per_body = -coef[..., None] * u_t                                                  # (N, B, D)
+        out = {"acceleration": jnp.sum(per_body, axis=1)}
+        if scene.has("impulse"):
+            out["wall_friction_acceleration"] = per_body      # each wall's share, for the impulse record
+        return out
