@@ -65,16 +65,18 @@ def test_friction_velocity_is_the_linear_sublayer_below_y_plus_11():
 LENGTH = 0.4     # m, the channel's period along x
 
 
-def _channel(spacing, lattice="square", ks=1e-3, depth=0.12, effects=("walls", "wall_friction")):
-    """A fluid layer on the floor of a channel periodic along x, with the wall_friction effect."""
+def _channel(spacing, lattice="square", ks=1e-3, depth=0.12, effects=("walls", "wall_friction"), height=0.4,
+             **extra):
+    """A fluid layer on the floor of a channel periodic along x, with the wall_friction effect
+    (``extra``: further config sections)."""
     raw = {"name": "friction_channel", "dim": 2, "dtype": "float64",
-           "domain": {"lower": [0.0, 0.0], "upper": [LENGTH, 0.4], "periodic": [True, False]},
+           "domain": {"lower": [0.0, 0.0], "upper": [LENGTH, height], "periodic": [True, False]},
            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [LENGTH, depth]},
                       "lattice": lattice}],
            "particles": {"spacing": spacing, "hdx": 1.3}, "material": {"rest_density": 1000.0},
            "eos": {"max_speed": 2.0},
            "effects": list(effects), "wall_friction": {"roughness": ks},
-           "solver": {"t_end": 0.01, "frame_interval": 0.01}}
+           "solver": {"t_end": 0.01, "frame_interval": 0.01}, **extra}
     return sphjax.build_scene(sphjax.parse_config(raw, source="test_friction"))
 
 
@@ -106,14 +108,8 @@ def test_the_floor_takes_the_log_law_stress_at_any_resolution(spacing, lattice, 
 def _impulse_channel(spacing, effects):
     """The channel of :func:`_channel` with gravity, pressure and the impulse record (the floor
     as the shore, the lid as part ``other``)."""
-    raw = {"name": "friction_record", "dim": 2, "dtype": "float64",
-           "domain": {"lower": [0.0, 0.0], "upper": [LENGTH, 0.2], "periodic": [True, False]},
-           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [LENGTH, 0.1]}, "lattice": "square"}],
-           "particles": {"spacing": spacing, "hdx": 1.3}, "material": {"rest_density": 1000.0},
-           "eos": {"max_speed": 2.0}, "effects": list(effects), "gravity": [0.0, -9.81],
-           "wall_friction": {"roughness": 1e-3}, "impulse": {"shore": "domain.lower.1"},
-           "solver": {"t_end": 0.02, "frame_interval": 0.02}}
-    return sphjax.build_scene(sphjax.parse_config(raw, source="test_friction"))
+    return _channel(spacing, depth=0.1, height=0.2, effects=effects, gravity=[0.0, -9.81],
+                    impulse={"shore": "domain.lower.1"}, solver={"t_end": 0.02, "frame_interval": 0.02})
 
 
 def test_the_impulse_record_holds_the_friction_and_balances_the_fluids_momentum():
