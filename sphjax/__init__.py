@@ -2,17 +2,23 @@
 
 Typical use::
 
-    scene = sphjax.load_scene("configs/dam_break_2d.yaml")
+    scene = sphjax.load_scene("dam_break_2d")          # a bundled scene, or a YAML path
     result = sphjax.run(scene)
     ds = result.to_xarray()
+
+For differentiation, the pure functions of ``sim = sphjax.build(scene)``: ``sim.init()``,
+``sim.step_fn``, ``sim.frame_fn``, ``sim.rollout_fn``.
 """
 from sphjax.config import ConfigError, SceneConfig, load_config, parse_config
-from sphjax.runner import Result, SimulationUnstable, run
+from sphjax.errors import GeometryError, SimulationUnstable
+from sphjax.params import Params
+from sphjax.runner import Result, run
 from sphjax.scene import Scene, build_scene, load_scene
-from sphjax.simulate import Simulation, build, enable_compilation_cache, jit
+from sphjax.simulate import Simulation, build
 from sphjax.state import ParticleState, Status
+from sphjax.xla import enable_compilation_cache, jit
 
-__all__ = ["ConfigError", "ParticleState", "Result", "Scene", "SceneConfig", "Simulation", "SimulationUnstable",
-           "Status", "build", "build_scene", "enable_compilation_cache", "jit", "load_config", "load_scene",
-           "parse_config", "run"]
+__all__ = ["ConfigError", "GeometryError", "Params", "ParticleState", "Result", "Scene", "SceneConfig", "Simulation",
+           "SimulationUnstable", "Status", "build", "build_scene", "enable_compilation_cache", "jit", "load_config",
+           "load_scene", "parse_config", "run"]
 __version__ = "0.1.0"

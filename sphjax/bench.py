@@ -17,50 +17,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import statistics
-import time
 from pathlib import Path
 
 import jax
-import numpy as np
-
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-
-# the 3D dam break used when configs/dam_break_3d.yaml is not available: the 2D column
-# a x 2a (a = 2.25 in) extruded across a thin tank a/2 wide (y), z vertical
-DAM_BREAK_3D = {
-    "name": "dam_break_3d", "dim": 3, "dtype": "float32",
-    "domain": {"lower": [0.0, 0.0, 0.0], "upper": [0.22860, 0.028575, 0.2]},
-    "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.05715, 0.028575, 0.1143]},
-               "lattice": "hcp", "initial": {"type": "hydrostatic"}}],
-    "particles": {"spacing": 0.0028575, "hdx": 1.3},
-    "material": {"rest_density": 1000.0},
-    "eos": {"type": "tait", "gamma": 7.0},
-    "kernels": {"default": "wendland_c2"},
-    "density": {"method": "continuity"},
-    "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
-    "gravity": [0.0, 0.0, -9.81],
-    "artificial_viscosity": {"alpha": 0.02},
-    "density_diffusion": {"delta": 0.1},
-    "solver": {"t_end": 0.2, "frame_interval": 0.01, "dt_factor": 0.25},
-}
 
 DEFAULT_CASES = "2d:5000,2d:20000,2d:80000,3d:50000"
 QUICK_CASES = "2d:5000,2d:20000"
 
 
 def base_config(dim: int) -> dict:
-    """Raw config dict of the 2D or 3D dam break (the 3D file if present, else inline)."""
+    """Raw config dict of the bundled 2D or 3D dam break (``dam_break_2d``, ``dam_break_3d``)."""
     from sphjax.config import load_config
-    path = CONFIGS / f"dam_break_{dim}d.yaml"
-    if path.exists():
-        return load_config(path).model_dump()
-    if dim == 3:
-        return json.loads(json.dumps(DAM_BREAK_3D))
-    raise FileNotFoundError(path)
+    return load_config(f"dam_break_{dim}d").model_dump()
 
 
 def scaled_scene(dim: int, n_target: int, dtype: str = "float32", initial_speed: float | None = None,
@@ -119,6 +90,7 @@ def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: 
       max), million particle-steps per second, compile seconds, steps per neighbour
       rebuild over the timed calls, pair counts, ...
     """
+    from sphjax.driver import Driver
     from sphjax.simulate import build
     from sphjax.state import Status
     if steps is None:
@@ -129,33 +101,20 @@ def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: 
     n = scene.n_particles
     log(f"  {dim}D, {n} particles, {steps} steps per call: allocating and compiling ...")
     params, state, nbrs = sim.init()
-    frame = sim.jit(sim.frame_fn)
-    compile_time = 0.0
-    cap = scene.config.neighbours.capacity_factor
-    calls, reallocations, compiled = [], 0, None   # calls: (wall s, CPU s, rebuilds)
-    while len(calls) < repeats + 1:                # the first call warms up and is not counted
-        if compiled is None:
-            t0 = time.perf_counter()
-            compiled = frame.lower(params, state, nbrs).compile()
-            compile_time += time.perf_counter() - t0
-        c0, t0 = time.process_time(), time.perf_counter()
-        new_state, new_nbrs, _ = compiled(params, state, nbrs)
-        jax.block_until_ready(new_state)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        status = int(new_state.status)
-        if status and int(new_state.bad_status) == Status.NEIGHBOUR_OVERFLOW:
-            # as the runner does: larger buffers, recompile, redo the call from the last good state
-            if reallocations >= 3:
-                raise RuntimeError(f"{dim}D, {n} particles: the neighbour list kept overflowing")
-            reallocations += 1
-            cap *= 1.5
-            nbrs = sim.neighbours.allocate(state.position, cap, volume=scene.volume)
-            compiled = None
-            continue
+    records = sim.init_records()
+    driver = Driver(sim, params, max_reallocations=3, record_frames=False)
+    calls = []                                     # (wall s, CPU s, rebuilds); the first call warms up
+    while len(calls) < repeats + 1:
+        try:
+            step = driver.advance(state, nbrs, records, 1)
+        except RuntimeError as e:                  # the neighbour list kept overflowing
+            raise RuntimeError(f"{dim}D, {n} particles: {e}") from None
+        status = int(step.state.status)
         if status:
             raise RuntimeError(f"{dim}D, {n} particles: the run went unstable ({Status.describe(status)})")
-        calls.append((wall, cpu, int(new_nbrs.rebuilds) - int(nbrs.rebuilds)))
-        state, nbrs = new_state, new_nbrs
+        calls.append((step.wall, step.cpu, step.rebuilds))
+        state, nbrs, records = step.state, step.nbrs, step.records
+    compile_time, reallocations = driver.compile_time, driver.reallocations
     timed = calls[1:]
     walls = [c[0] for c in timed]
     med = statistics.median(walls)

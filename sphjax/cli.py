@@ -1,4 +1,6 @@
-"""Command line: ``sphjax run CONFIG``, ``sphjax bench``, ``sphjax study accuracy-cost``."""
+"""Command line: ``sphjax run``, ``compare``, ``optimize``, ``plot``, ``bench`` and ``list``.
+
+A CONFIG is a YAML file or the name of a bundled scene or design study (``sphjax list``)."""
 from __future__ import annotations
 
 import argparse
@@ -44,7 +46,7 @@ def cmd_run(args) -> int:
 
 def cmd_plot(args) -> int:
     from sphjax.config import ConfigError
-    from sphjax.plot import animate, impulse_heatmap, snapshot
+    from sphjax.post.plot import animate, impulse_heatmap, snapshot
     try:
         if args.field == "impulse":
             out = impulse_heatmap(args.run_dir, None, args.out)
@@ -64,7 +66,7 @@ def cmd_optimize(args) -> int:
     from sphjax.config import ConfigError
     try:
         study = design.load_study(args.config, args.set)
-        out = Path(args.out or f"runs/design_{Path(args.config).stem}")
+        out = Path(args.out or f"runs/design_{study.path.stem}")
         if out.exists() and not (args.resume or args.force):
             raise ConfigError(f"study directory {str(out)!r} already exists; continue it with --resume, "
                               "replace it with --force or choose another with --out")
@@ -74,7 +76,7 @@ def cmd_optimize(args) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     s = study.scene
-    print(f"design study {Path(args.config).name}: scene {s.name}, {s.n_particles} particles, "
+    print(f"design study {study.path.name}: scene {s.name}, {s.n_particles} particles, "
           f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
           f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s), "
           f"{study.config.smoothing.gradient.replace('_', ' ')} gradient")
@@ -95,8 +97,9 @@ def cmd_optimize(args) -> int:
 def _run_into(scene, out: Path, progress: bool):
     """Run a scene into ``out`` (result.nc, impulse.nc, config.yaml, summary.txt), written into a
     temporary sibling and moved into place, so a failure leaves no partial directory."""
-    from sphjax.io import write_netcdf
-    from sphjax.runner import SimulationUnstable, run
+    from sphjax.errors import SimulationUnstable
+    from sphjax.post.io import write_netcdf
+    from sphjax.runner import run
     code = 0
     try:
         result = run(scene, progress=progress)
@@ -123,9 +126,9 @@ def _run_into(scene, out: Path, progress: bool):
 
 def cmd_compare(args) -> int:
     """Run a scene with and without a structure and compare the shore impulse."""
-    from sphjax import impulse
     from sphjax.config import ConfigError, load_config, parse_config
-    from sphjax.plot import impulse_heatmap, snapshot
+    from sphjax.observers import impulse
+    from sphjax.post.plot import impulse_heatmap, snapshot
     from sphjax.scene import build_scene
     try:
         conf = load_config(args.config, args.set)
@@ -187,15 +190,17 @@ def cmd_bench(args) -> int:
     return bench_main(args.extra)
 
 
-STUDIES = {"accuracy-cost": "sphjax.accuracy_cost"}
+def cmd_list(args) -> int:
+    """Print the bundled scenes and design studies, a line each."""
+    from sphjax.data import bundled_configs, describe
+    configs = bundled_configs()
+    width = max(len(n) for n in configs)
+    for name, path in configs.items():
+        print(f"{name:<{width}}  {describe(path)}")
+    return 0
 
 
-def cmd_study(args) -> int:
-    import importlib
-    return importlib.import_module(STUDIES[args.study]).main(args.extra)
-
-
-# the commands that keep compiled programs on disk (bench and study time the compiles)
+# the commands that keep compiled programs on disk (bench times the compiles)
 CACHED_COMMANDS = ("run", "compare", "optimize")
 
 
@@ -207,7 +212,7 @@ def main(argv=None) -> int:
                "SPHJAX_COMPILATION_CACHE=0 turns that off.")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run a scene config")
-    p.add_argument("config", help="scene YAML file")
+    p.add_argument("config", help="scene YAML file, or the name of a bundled scene (sphjax list)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set solver.dt_factor=0.2 (repeatable)")
     p.add_argument("--out", help="run directory (default: output.dir or runs/<name>)")
@@ -224,7 +229,7 @@ def main(argv=None) -> int:
     q.add_argument("--out", default=None, help="output file")
     q.set_defaults(func=cmd_plot)
     o = sub.add_parser("optimize", help="run a gradient-based breakwater design study")
-    o.add_argument("config", help="design YAML file")
+    o.add_argument("config", help="design YAML file, or the name of a bundled study (sphjax list)")
     o.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a design value")
     o.add_argument("--out", help="study directory (default runs/design_<config name>)")
     o.add_argument("--resume", action="store_true", help="continue an interrupted study from its last iteration")
@@ -233,32 +238,26 @@ def main(argv=None) -> int:
     o.add_argument("--no-progress", action="store_true", help="print a line per iteration instead of a bar")
     o.set_defaults(func=cmd_optimize)
     c = sub.add_parser("compare", help="run a scene with and without a structure and compare shore impulse")
-    c.add_argument("config", help="scene YAML file (must list the impulse effect)")
+    c.add_argument("config", help="scene YAML file or bundled scene name (must list the impulse effect)")
     c.add_argument("--without", default="breakwater", help="the solid to remove for the comparison")
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value")
     c.add_argument("--out", help="output directory (default runs/compare_<name>)")
     c.add_argument("--force", action="store_true", help="replace an existing output directory")
     c.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     c.set_defaults(func=cmd_compare)
-    b = sub.add_parser("bench", help="forward particle-steps per second (see experiments/bench.py)")
+    b = sub.add_parser("bench", help="forward particle-steps per second (sphjax bench --help)")
     b.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the benchmark")
     b.set_defaults(func=cmd_bench)
-    st = sub.add_parser("study", help="parameter studies: accuracy-cost (error vs wall time of the scheme's choices)")
-    st.add_argument("study", choices=sorted(STUDIES), help="which study")
-    st.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the study (see its --help)")
-    st.set_defaults(func=cmd_study)
+    ls = sub.add_parser("list", help="the bundled scenes and design studies")
+    ls.set_defaults(func=cmd_list)
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["study"] and len(argv) >= 2 and argv[1] in STUDIES:
-        # the study parses its own options (argparse.REMAINDER cannot start with one)
-        import importlib
-        return importlib.import_module(STUDIES[argv[1]]).main(argv[2:])
     if argv[:1] == ["bench"]:
         # the benchmark parses its own options (argparse.REMAINDER cannot start with one)
         from sphjax.bench import main as bench_main
         return bench_main(argv[1:])
     args = parser.parse_args(argv)
     if args.command in CACHED_COMMANDS:
-        from sphjax.simulate import enable_compilation_cache
+        from sphjax.xla import enable_compilation_cache
         enable_compilation_cache()
     return args.func(args)
 

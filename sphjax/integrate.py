@@ -2,7 +2,9 @@
 for the rate-dependent terms, and the CFL time-step rule."""
 from __future__ import annotations
 
-from sphjax.scene import CFL_MAX
+CFL_MAX = 0.4          # largest admissible C in dt = C h / (c0 + v_max)
+VISCOUS_MAX = 0.125    # dt <= 0.125 h^2 / nu (Morris et al. 1997)
+FORCE_MAX = 0.25       # dt <= 0.25 sqrt(h / |a|) (Monaghan 1992)
 
 
 def courant_number(dt, smoothing_length, sound_speed, max_speed):
@@ -34,4 +36,4 @@ def kick(v_half, rho_half, acceleration, density_rate, dt, evolve_density: bool)
     return predict(v_half, rho_half, acceleration, density_rate, dt, evolve_density)
 
 
-__all__ = ["CFL_MAX", "courant_number", "kick_drift", "predict", "kick"]
+__all__ = ["CFL_MAX", "FORCE_MAX", "VISCOUS_MAX", "courant_number", "kick_drift", "predict", "kick"]

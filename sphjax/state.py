@@ -1,7 +1,8 @@
-"""Pytree dataclasses that carry the simulation through jit: particle state and status.
+"""The particle state that a step advances, and its status bits.
 
-Static settings live in :class:`sphjax.scene.Scene`; differentiable parameters in a
-params dict; everything here changes every step.
+Static settings live in :class:`sphjax.scene.Scene`, the differentiable parameters in
+:class:`sphjax.params.Params`, the records of observers (the shore-impulse record) in their
+own pytree (:mod:`sphjax.observers`); everything here is physics and changes every step.
 """
 from __future__ import annotations
 
@@ -59,10 +60,6 @@ class ParticleState:
       bad_step: () int32, the step at which status first became non-zero (-1 if none).
       bad_particle: () int32, original id of the first offending particle (-1 if none).
       bad_status: () int32, the status bits raised at ``bad_step`` (what went wrong first).
-      records: dict of running records that are not per particle (the shore-impulse
-        bins and totals of :mod:`sphjax.impulse`); empty unless the scene records.
-      contact_impulse: (N, B) normal impulse each particle dealt to each wall body, N s
-        (permuted with the particles); empty unless the scene records.
     """
 
     position: jax.Array
@@ -78,8 +75,6 @@ class ParticleState:
     bad_step: jax.Array
     bad_particle: jax.Array
     bad_status: jax.Array
-    records: dict = dataclasses.field(default_factory=dict)
-    contact_impulse: object = dataclasses.field(default_factory=dict)
 
     @property
     def n_particles(self) -> int:
@@ -89,10 +84,7 @@ class ParticleState:
 def permute(state: ParticleState, order: jax.Array) -> ParticleState:
     """Reorder per-particle arrays of ``state`` by the index array ``order``."""
     n = state.position.shape[0]
-    records = state.records                     # not per particle: never permuted
-    out = jax.tree_util.tree_map(
-        lambda a: a[order] if (a.ndim >= 1 and a.shape[0] == n) else a, state.replace(records={}))
-    return out.replace(records=records)
+    return jax.tree_util.tree_map(lambda a: a[order] if (a.ndim >= 1 and a.shape[0] == n) else a, state)
 
 
 def mark_status(state: ParticleState, checks) -> ParticleState:

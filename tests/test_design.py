@@ -58,7 +58,7 @@ def _reverse_mode_matches_central_differences(raw, eps, structure=None):
     f = design.loss_fn(scene, structure=structure)
     p0 = scene.initial_params()
     names = ("center", "crest_height", "crest_width")
-    v0 = {k: p0["solids"]["breakwater"][k] for k in names}
+    v0 = {k: p0.solids["breakwater"][k] for k in names}
     loss = lambda v: f(design.with_variables(p0, "breakwater", v))
     value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)
     assert np.isfinite(float(value)) and float(value) > 0
@@ -124,7 +124,7 @@ def test_projection_meets_budget_bounds_and_keep_out(tmp_path):
     g = {k: float(v) for k, v in design.constraint_values(study, study.config, proj).items()}
     assert g["budget"] <= 1e-6 and g["budget"] > -1e-4          # on the budget, not far inside it
     assert all(v <= 1e-6 for v in g.values()), g
-    assert float(proj["solids"]["breakwater"]["center"][0]) >= 0.3
+    assert float(proj.solids["breakwater"]["center"][0]) >= 0.3
     # penalty: zero when satisfied, positive when not
     assert float(design.penalty(study.scene, study.config, proj)) == pytest.approx(0.0, abs=1e-9)
     assert float(design.penalty(study.scene, study.config, big)) > 0
@@ -211,7 +211,7 @@ def test_truncated_horizon_gradient(tmp_path):
     scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02,
                                                              body_axis=True)))
     p0 = scene.initial_params()
-    v0 = {"crest_height": p0["solids"]["breakwater"]["crest_height"]}
+    v0 = {"crest_height": p0.solids["breakwater"]["crest_height"]}
 
     def value_and_grad(truncate):
         f = design.loss_fn(scene, structure="breakwater", truncate=truncate)
@@ -338,8 +338,8 @@ def test_finite_difference_study_leaves_out_a_perturbed_design_that_blows_up(tmp
     path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
     study = design.load_study(path)
     p0 = design.project(study.scene, study.config, study.scene.initial_params())
-    h0 = float(p0["solids"]["breakwater"]["crest_height"])
-    c0 = float(np.ravel(p0["solids"]["breakwater"]["center"])[0])
+    h0 = float(p0.solids["breakwater"]["crest_height"])
+    c0 = float(np.ravel(p0.solids["breakwater"]["center"])[0])
     eps = 0.05 * (0.08 - 0.02)
 
     def imp(h, c):
@@ -347,13 +347,13 @@ def test_finite_difference_study_leaves_out_a_perturbed_design_that_blows_up(tmp
 
     def fake_loss_fn(scene, *args, **kwargs):
         def f(params):
-            h = params["solids"]["breakwater"]["crest_height"]
-            c = jnp.sum(params["solids"]["breakwater"]["center"])
+            h = params.solids["breakwater"]["crest_height"]
+            c = jnp.sum(params.solids["breakwater"]["center"])
             status = jnp.where(h > h0 + 0.5 * eps, 8, 0).astype(jnp.int32)     # CFL blow-up above h0
             return jnp.where(status > 0, jnp.nan, imp(h, c)), status
         return f
 
-    monkeypatch.setattr(design, "loss_fn", fake_loss_fn)
+    monkeypatch.setattr(design.study, "loss_fn", fake_loss_fn)
     logs = []
     design.run_study(study, tmp_path / "out", progress=False, log=logs.append)
     with xr.open_dataset(tmp_path / "out" / "design.nc") as ds:

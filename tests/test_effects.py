@@ -5,10 +5,12 @@ import numpy as np
 import sphjax
 from sphjax.config import EFFECT_NAMES
 from sphjax.effects import REGISTRY
+from sphjax.observers import OBSERVERS
 
 
-def test_config_effect_names_match_the_registry():
-    assert set(EFFECT_NAMES) == set(REGISTRY)
+def test_config_effect_names_match_the_registries():
+    assert set(EFFECT_NAMES) == set(REGISTRY) | set(OBSERVERS)
+    assert not set(REGISTRY) & set(OBSERVERS)
 
 
 def test_damping_zone_decelerates_as_the_square_of_depth_into_the_zone():

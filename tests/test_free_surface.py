@@ -8,7 +8,7 @@ import pytest
 
 import sphjax
 from sphjax.runner import Result
-from sphjax.recorders import colour_field, flat_surface_colour, free_surface, surface_threshold
+from sphjax.post.recorders import colour_field, flat_surface_colour, free_surface, surface_threshold
 
 # one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
 pytestmark = pytest.mark.xdist_group("free_surface")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import impulse
+from sphjax.observers import impulse
 from sphjax.config import ConfigError
 from sphjax.effects.friction import E_SMOOTH, KAPPA, friction_velocity
 
@@ -129,11 +129,11 @@ def test_the_impulse_record_holds_the_friction_and_balances_the_fluids_momentum(
 
     def momentum_and_record(sim, state):
         start = sim.prime_fn(params, state, nbrs)
-        end, _, _ = jax.jit(sim.frame_fn)(params, start, nbrs)
+        end, _, records = jax.jit(sim.frame_fn)(params, start, nbrs, sim.init_records())
         assert int(end.status) == 0
         px = lambda st: float(jnp.sum(st.mass * st.velocity[:, 0]))
         fx = lambda st: float(jnp.sum(st.mass * st.acceleration[:, 0]))
-        return px(start) - px(end), 0.5 * scene.dt * (fx(start) - fx(end)), end.records
+        return px(start) - px(end), 0.5 * scene.dt * (fx(start) - fx(end)), records["impulse"]
 
     lost, offset, records = momentum_and_record(sim, state)
     assert float(jnp.sum(records["total_impulse"][:, 0])) == pytest.approx(lost + offset, rel=1e-9)
@@ -158,16 +158,15 @@ def test_friction_gradients_match_central_differences_and_are_finite_at_rest():
     scene = _channel(0.05, ks=0.0)
     sim = sphjax.build(scene)
     params, state, nbrs = sim.init()
-    eff = sphjax.effects.REGISTRY["wall_friction"]
     rng = np.random.default_rng(0)
     w = jnp.asarray(rng.normal(size=state.position.shape))
 
     @jax.jit
     def objective(vel):
         fields = {"position": state.position, "velocity": vel, "density": state.density,
-                  "mass": state.mass}
-        walls = sim.walls_fn(params, state.position)
-        return jnp.sum(eff.particle(scene, params, fields, walls)["acceleration"] * w)
+                  "pressure": scene.eos.pressure(state.density), "mass": state.mass}
+        terms = sim.wall_terms(params, fields)          # the channel's only wall terms are friction's
+        return jnp.sum(terms.acceleration_total() * w)
 
     vel = jnp.asarray(rng.normal(scale=0.5, size=state.position.shape))
     grad = jax.jit(jax.grad(objective))

@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 import sphjax
-from sphjax import impulse
+from sphjax.observers import impulse
 from sphjax.cli import main as cli_main
 from sphjax.simulate import build
 
@@ -157,7 +157,7 @@ def test_record_is_absent_unless_listed():
     scene = sphjax.build_scene(sphjax.parse_config(tank_dict(effects=EFFECTS[:-1])))
     sim = build(scene)
     params, state, nbrs = sim.init()
-    assert state.records == {} and state.contact_impulse == {}
+    assert sim.observers == () and sim.init_records() == {}
     text = jax.jit(sim.step_fn).lower(params, state, nbrs).as_text(debug_info=True)
     assert "effect.impulse" not in text
 

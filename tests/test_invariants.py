@@ -95,9 +95,9 @@ def test_second_call_does_not_recompile(tiny_dam_break):
     s2, n2, _ = step(params, s1, n1)
     jax.block_until_ready(s2.position)
     assert step._cache_size() == 1
-    frame = jax.jit(sim.rollout_fn, static_argnums=3)
-    out = frame(params, s2, n2, 1)
-    frame(params, out[0], out[1], 1)
+    frame = jax.jit(sim.rollout_fn, static_argnums=4)
+    out = frame(params, s2, n2, {}, 1)
+    frame(params, out[0], out[1], out[2], 1)
     assert frame._cache_size() == 1
 
 

@@ -41,8 +41,8 @@ def test_cli_run_writes_dataset_with_units_and_config(tmp_path, capsys):
 def test_storage_is_cell_ordered_after_a_frame(tiny_dam_break):
     sim = build(tiny_dam_break)
     params, state, nbrs = sim.init()
-    state, nbrs, _ = jax.jit(sim.frame_fn)(params, state, nbrs)
-    state, nbrs, _ = jax.jit(sim.frame_fn)(params, state, nbrs)
+    state, nbrs, _ = jax.jit(sim.frame_fn)(params, state, nbrs, {})
+    state, nbrs, _ = jax.jit(sim.frame_fn)(params, state, nbrs, {})
     x = np.asarray(state.position)
     order = np.asarray(sim.neighbours.cell_order(state.position))
     # storage stays cell-contiguous: consecutive particles in memory are close in space

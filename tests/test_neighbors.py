@@ -96,11 +96,11 @@ def test_gradient_through_rollout_with_rebuilds_is_finite():
     params, state, nbrs = sim.init()
 
     def loss(gravity):
-        p = dict(params, gravity=gravity)
-        final, nb, _ = sim.rollout_fn(p, state, nbrs, 2)
+        p = params.replace(gravity=gravity)
+        final, nb, _, _ = sim.rollout_fn(p, state, nbrs, {}, 2)
         return jnp.sum(final.position[:, 0] * final.velocity[:, 0]), nb.rebuilds
 
-    (value, rebuilds), grad = jax.jit(jax.value_and_grad(loss, has_aux=True))(params["gravity"])
+    (value, rebuilds), grad = jax.jit(jax.value_and_grad(loss, has_aux=True))(params.gravity)
     assert int(rebuilds) > 0
     assert np.all(np.isfinite(np.asarray(grad))) and float(jnp.abs(grad).max()) > 0
 
@@ -111,8 +111,7 @@ def test_jittered_count_sizes_rows_beyond_the_degenerate_lattice_count():
     the first disorder brings the shell in.  The config's ``count_jitter`` counts a
     jittered copy too: K grows from 12 to 13, and the rows still hold exactly the partners
     of the real positions."""
-    from pathlib import Path
-    scene = sphjax.load_scene(Path(__file__).resolve().parents[1] / "configs" / "tsunami_beach_2d.yaml")
+    scene = sphjax.load_scene("tsunami_beach_2d")
     x = jnp.asarray(scene.initial_position)
     jittered = build(scene).neighbours
     assert jittered.count_jitter == 0.05

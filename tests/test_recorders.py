@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphjax.recorders import column_height, probe_pressure, surge_front
+from sphjax.post.recorders import column_height, probe_pressure, surge_front
 
 DX = 0.01
 H = 1.3 * DX
@@ -50,7 +50,7 @@ def test_surface_elevation_of_a_lattice_wave_is_its_smoothed_profile():
     back as eta smoothed by the Gaussian, A exp(-(k sigma)^2 / 2) cos(kx), within the
     lattice's staircase error; the Gaussian's cut-off at 7 sigma (chunked sum) matches the
     dense sum to round-off."""
-    from sphjax.recorders import _gaussian_sum, surface_elevation
+    from sphjax.post.recorders import _gaussian_sum, surface_elevation
     dx, depth, amp, length = 0.01, 0.5, 0.05, 4.0
     k = 2 * np.pi / length
     xs = np.arange(0.5 * dx, length, dx)

@@ -1,6 +1,6 @@
 """Walls (sphjax.effects.walls): the virtual mirror lattice completes the kernel sums of a
-fluid lattice at rest, box corners included, and the wall terms are differentiable in the
-parameters of a solid's SDF."""
+fluid lattice at rest, box corners included, the wall terms are differentiable in the
+parameters of a solid's SDF, and the two per-body layouts are the same maths."""
 from __future__ import annotations
 
 import jax
@@ -54,13 +54,13 @@ def test_wall_terms_are_differentiable_in_the_solid_parameters():
         return jnp.sum(acc[:, 0]) + jnp.sum(drho)
 
     loss_jit = jax.jit(loss)
-    grad = jax.jit(jax.grad(loss))(params)["solids"]["rock"]
+    grad = jax.jit(jax.grad(loss))(params).solids["rock"]
     for key, index in (("center", 0), ("center", 1), ("radius", None)):
-        base = params["solids"]["rock"][key]
+        base = params.solids["rock"][key]
         step = 1e-5 if index is None else jnp.zeros(2).at[index].set(1e-5)
 
         def at(value):
-            return loss_jit({**params, "solids": {"rock": {**params["solids"]["rock"], key: value}}})
+            return loss_jit(params.with_solid("rock", {key: value}))
 
         fd = float((at(base + step) - at(base - step)) / 2e-5)
         ad = float(grad[key] if index is None else grad[key][index])
@@ -103,15 +103,18 @@ def test_body_axis_layout_is_the_same_maths(variant):
             acc, drho, _, _ = sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs)
             return jnp.sum(acc * acc) + jnp.sum(drho)
 
-        out = jax.jit(lambda p, x: sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs, with_aux=True))(params, x)
+        def per_body(p, x):
+            acc, drho, _, _, aux = sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs, with_aux=True)
+            return acc, drho, aux.wall_body_acceleration(range(len(scene.walls)))
+
+        out = jax.jit(per_body)(params, x)
         grad = jax.jit(jax.grad(loss, argnums=(0, 1)))(params, x)
-        rates[flag] = (out[0], out[1], out[4]["wall_acceleration"] if "wall_acceleration" in out[4] else None, grad)
+        rates[flag] = (out[0], out[1], out[2], grad)
     (a0, r0, w0, g0), (a1, r1, w1, g1) = rates[False], rates[True]
     scale = float(jnp.max(jnp.abs(a0)))
     assert scale > 1.0 and float(jnp.max(jnp.abs(a1 - a0))) <= 1e-12 * scale
     assert float(jnp.max(jnp.abs(r1 - r0))) <= 1e-12 * float(jnp.max(jnp.abs(r0)))
-    if w0 is not None:
-        assert w0.shape == w1.shape == (x.shape[0], 5, 2)
-        assert float(jnp.max(jnp.abs(w1 - w0))) <= 1e-12 * scale
+    assert w0.shape == w1.shape == (x.shape[0], 5, 2)
+    assert float(jnp.max(jnp.abs(w1 - w0))) <= 1e-12 * scale
     for l0, l1 in zip(jax.tree_util.tree_leaves(g0), jax.tree_util.tree_leaves(g1)):
         assert float(jnp.max(jnp.abs(l1 - l0))) <= 1e-10 * (float(jnp.max(jnp.abs(l0))) + 1e-30)

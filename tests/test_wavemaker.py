@@ -22,7 +22,7 @@ import pytest
 
 import sphjax
 from sphjax.config import ConfigError
-from sphjax.recorders import surface_elevation
+from sphjax.post.recorders import surface_elevation
 from sphjax.waves import goring_paddle, paddle_state, read_paddle_series, solitary_celerity, solitary_wavenumber
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -62,16 +62,19 @@ def variants(scene_path, steps):
     _, st0, nb0 = base.init(capacity_factor=2.0)
     params = scene.initial_params()
     st0 = base.prime_fn(params, st0, nb0)
+    rec0 = base.init_records()
 
     def loss_of(sim):
         def loss(params, xv):
-            step = jax.checkpoint(sim.step_fn)
+            def one(params, s, nb, rec):
+                s, nb, step_record = sim.step_fn(params, s, nb)
+                return s, nb, sim.accumulate(rec, step_record)       # the records, as a rollout keeps them
+            step = jax.checkpoint(one)
 
             def body(c, _):
-                s, nb = c
-                s, nb, _ = step(params, s, nb)
-                return (s, nb), None
-            (s, _), _ = jax.lax.scan(body, (st0.replace(position=xv[0], velocity=xv[1]), nb0), None, length=steps)
+                return step(params, *c), None
+            (s, _, _), _ = jax.lax.scan(body, (st0.replace(position=xv[0], velocity=xv[1]), nb0, rec0), None,
+                                        length=steps)
             return jnp.sum(s.velocity**2) + jnp.sum(s.position)
         return loss
 

@@ -60,7 +60,7 @@ def measure(scene_path, overrides, policies, repeats, structure="breakwater", bo
     per-body lists), labelled ``<policy> + body_axis``."""
     scene = sphjax.load_scene(scene_path, overrides)
     p0 = scene.initial_params()
-    v0 = {k: p0["solids"][structure][k] for k in VARIABLES if k in p0["solids"][structure]}
+    v0 = {k: p0.solids[structure][k] for k in VARIABLES if k in p0.solids[structure]}
 
     def loss_of(policy):
         layout = ["walls.body_axis=true"] if policy.endswith(" + body_axis") else []

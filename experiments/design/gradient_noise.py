@@ -54,7 +54,7 @@ def main(argv=None):
         scene = sphjax.load_scene(ROOT / "configs" / "breakwater_flume_2d.yaml",
                                   [f"solver.t_end={T}", f"solver.frame_interval={T / 7:.6g}"] + args.set)
         p0 = scene.initial_params()
-        h0 = float(p0["solids"]["breakwater"]["crest_height"])
+        h0 = float(p0.solids["breakwater"]["crest_height"])
         steps = scene.n_frames * scene.steps_per_frame
 
         # one loss function and two compiled gradients per horizon (1 member and M members);

@@ -59,7 +59,7 @@ def main(argv=None):
     scene = sphjax.load_scene(ROOT / "configs" / "breakwater_flume_2d.yaml",
                               [f"solver.t_end={T}", f"solver.frame_interval={T / args.frames:.6g}"] + args.set)
     p0 = scene.initial_params()
-    h0 = float(p0["solids"]["breakwater"]["crest_height"])
+    h0 = float(p0.solids["breakwater"]["crest_height"])
     steps = scene.n_frames * scene.steps_per_frame
     f = design.loss_fn(scene, "protected", structure="breakwater", capacity_factor=2.0, with_status=True)
     par = lambda h: design.with_variables(p0, "breakwater", {"crest_height": jnp.asarray(h, jnp.float32)})

@@ -63,7 +63,7 @@ def check(t_end, mode, eps_list, mound):
     scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end, **mound)))
     f = design.loss_fn(scene, structure="breakwater" if mode == "masked" else None)
     p0 = scene.initial_params()
-    v0 = {k: p0["solids"]["breakwater"][k] for k in NAMES}
+    v0 = {k: p0.solids["breakwater"][k] for k in NAMES}
     loss = lambda v: f(design.with_variables(p0, "breakwater", v))
     t0 = time.perf_counter()
     value, grad = sphjax.jit(jax.value_and_grad(loss))(v0)

@@ -27,7 +27,7 @@ def peak_bytes(scene):
     f = design.loss_fn(scene, "protected", structure="breakwater", capacity_factor=2.0)
     p0 = scene.initial_params()
     g = sphjax.jit(jax.value_and_grad(lambda h: f(design.with_variables(p0, "breakwater", {"crest_height": h}))))
-    m = g.lower(p0["solids"]["breakwater"]["crest_height"]).compile().memory_analysis()
+    m = g.lower(p0.solids["breakwater"]["crest_height"]).compile().memory_analysis()
     return m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes
 
 

@@ -1,6 +1,6 @@
 """Where and when the violent impact's fastest particles are (issue 5, full size).
 
-Runs the full-size violent impact (a/dx = 40, tau = 8; sphjax.stability.violent_impact) and
+Runs the full-size violent impact (a/dx = 40, tau = 8; experiments.stability.cases.violent_impact) and
 prints, for the 12 frames with the largest particle speed, that speed, where the particle is
 (in column widths a), its velocity, and how many particles exceed the test's bound
 2 sqrt(2 g H).  About 90 s on 2 cores.
@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 
 
 def main(a_dx: float = 40.0):

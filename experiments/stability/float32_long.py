@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 
 
 def main():

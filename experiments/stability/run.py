@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 
 FULL = {
     "violent_impact": lambda: st.violent_impact(a_dx=40.0, tau_end=8.0),

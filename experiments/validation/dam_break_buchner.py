@@ -3,8 +3,8 @@ pressure probe on the far wall at y = 0.2H.  Full-resolution experiment, not a C
 
 Criteria (issue 2): impact time tau = t sqrt(g/H) in [2.35, 2.65] and the plateau
 p/(rho g H) = 0.54 +- 0.08 after the impact.  Two measures of the wall pressure are scored:
-the wall load (:func:`sphjax.recorders.wall_pressure`, the normal force the wall takes per
-unit area) and the particle-pressure probe (:func:`sphjax.recorders.probe_pressure`, a
+the wall load (:func:`sphjax.post.recorders.wall_pressure`, the normal force the wall takes per
+unit area) and the particle-pressure probe (:func:`sphjax.post.recorders.probe_pressure`, a
 Shepard average of the pressures of the particles next to the wall point).  At rest they
 agree; ``wall_layer_profile`` shows the particle pressures against the distance from the
 wall in the plateau (a first-layer excess there is what the probe reads and the wall does
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.recorders import probe_pressure, wall_pressure
-from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
+from sphjax.post.recorders import probe_pressure, wall_pressure
+from experiments.validation.metrics import (BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
                                BUCHNER_PLATEAU_WINDOW, buchner_config, impact_time, plateau_pressure,
                                read_reference)
 

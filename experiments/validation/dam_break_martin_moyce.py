@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.recorders import column_height, surge_front
-from sphjax.validation import MM_MAX_SHIFT, martin_moyce_scores, read_reference
+from sphjax.post.recorders import column_height, surge_front
+from experiments.validation.metrics import MM_MAX_SHIFT, martin_moyce_scores, read_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

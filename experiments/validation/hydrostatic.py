@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.validation import hydrostatic_scores
+from experiments.validation.metrics import hydrostatic_scores
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

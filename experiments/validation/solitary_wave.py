@@ -7,7 +7,7 @@ time) and writes experiments/validation/out/solitary_wave.png (crest x(t) and et
 and out/tsunami_runup.png (shoreline height over time against the run-up laws).
 Crest measurement as in tests/validation/test_solitary_wave.py (volume-based surface
 elevation, parabolic crest).  Run-up: the ground elevation above still water at the landward
-tip of the main body of water (sphjax.recorders.shoreline, plus half a spacing), maximised
+tip of the main body of water (sphjax.post.recorders.shoreline, plus half a spacing), maximised
 over time.
 
 Run-up laws (Synolakis 1987, J. Fluid Mech. 185): non-breaking R/d = 2.831 sqrt(cot beta)
@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.recorders import shoreline
-from sphjax.validation import solitary_wave_scores
+from sphjax.post.recorders import shoreline
+from experiments.validation.metrics import solitary_wave_scores
 from sphjax.waves import solitary_celerity
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,5 +1,29 @@
-"""What an effect is: a small pure function of (scene, params, particles, pairs) that adds
-terms to the particle rates.  Pair terms are written for one pair and vectorised."""
+"""What an effect is: a physics term of the step, built from its own config section, with
+hooks that return its terms for one pair (vectorised over the pairs), for each particle, and
+against the walls.  The step is composed at trace time from the effects a scene lists, so an
+effect that is not listed is never traced.
+
+The hooks (every one optional; the defaults contribute nothing):
+
+* ``pair(ctx: PairContext)`` -> {quantity: (to_i, to_j)}: per-pair terms, reduced onto both
+  ends of every pair (the ``half`` pair list holds each pair once);
+* ``particle(ctx: ParticleContext)`` -> {quantity: (N, ...)}: per-particle terms;
+* ``wall(ctx: WallContext)`` -> {"acceleration": per-body vector, "density_rate": (N,), ...}:
+  the terms against every wall body (:mod:`sphjax.effects.walls.context`);
+* ``after_pairs(ctx: ParticleContext, reduced, own)`` -> {quantity: (N, ...)}: terms that are a
+  per-particle map of reduced pair sums (``reduced``: this effect's own pair sums of the
+  quantities in ``own_reduced``, and every by-product quantity summed over all effects;
+  ``own``: what this effect's ``particle`` and ``wall`` returned besides rates);
+* ``kinematics(time)`` -> {wall name: state}: the state of walls the effect moves, at ``time``
+  (``Params.moving``);
+* ``constrain(ctx: ParticleContext-free args)`` -> (position, velocity): a projection after
+  the drift;
+* ``shift_pair(ctx)``, ``shift_wall(ctx)``, ``shift_limit(shift)``: a position shift applied
+  after the step, for effects that declare ``shifts = True`` (particle shifting).
+
+Quantities are ``acceleration`` (N, D) in m/s^2 and ``density_rate`` (N,) in kg/m^3/s; any
+other key is a by-product (e.g. a pair sum that ``after_pairs`` reads).
+"""
 from __future__ import annotations
 
 import dataclasses
@@ -8,6 +32,8 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+
+QUANTITIES = ("acceleration", "density_rate")
 
 
 class PairContext:
@@ -25,7 +51,8 @@ class PairContext:
     x_i - x_j (minimum image) in m, ``r2`` (P,) m^2, ``r`` (P,) m (floored at
     1e-6 h), ``rho``, ``p``, ``m`` pairs of (P,) arrays (i end, j end), ``v`` a pair
     of (P, D) arrays, ``dv`` (P, D) v_i - v_j.  ``grad_over_r(q)`` gives W'(r)/r for
-    the kernel of quantity q, so that grad_i W = grad_over_r * dx.  All per-pair
+    the kernel of quantity q, so that grad_i W = grad_over_r * dx.  ``h``, ``c0``, ``dim``:
+    the scene's smoothing length (m), sound speed (m/s) and dimension.  All per-pair
     arrays are zero-safe on padding (mask False) entries.
     """
 
@@ -54,6 +81,18 @@ class PairContext:
         # safe at r = 0 (padding pairs and coincident particles)
         self.r = jnp.sqrt(jnp.maximum(r2, (1e-6 * scene.smoothing_length) ** 2))
         self._grad = {}
+
+    @property
+    def h(self) -> float:
+        return self.scene.smoothing_length
+
+    @property
+    def c0(self) -> float:
+        return self.scene.sound_speed
+
+    @property
+    def dim(self) -> int:
+        return self.scene.dim
 
     def _end_i(self, a):
         """Values of the per-particle array ``a`` (N, ...) at the i end of every pair."""
@@ -110,32 +149,81 @@ class PairContext:
 
 
 @dataclasses.dataclass(frozen=True)
+class ParticleContext:
+    """What per-particle terms read: the scene, the params, the particles' fields
+    (``position``, ``velocity``, ``density``, ``pressure``, ``mass``; (N, D) or (N,)) and the
+    :class:`~sphjax.effects.walls.context.WallContext` (None without walls)."""
+
+    scene: object
+    params: object
+    fields: dict
+    walls: object = None
+
+    @property
+    def position(self):
+        return self.fields["position"]
+
+    @property
+    def velocity(self):
+        return self.fields["velocity"]
+
+    @property
+    def density(self):
+        return self.fields["density"]
+
+    @property
+    def mass(self):
+        return self.fields["mass"]
+
+
+@dataclasses.dataclass(frozen=True)
 class Effect:
-    """Base class of physics terms.  Subclasses override any of the hooks:
+    """Base class of the physics terms (the hooks are listed in the module docstring).
 
-    * ``pair(ctx)`` -> {quantity: (to_i, to_j)} per-pair contributions
-    * ``particle(scene, params, fields, walls)`` -> {quantity: (N, ...) array}
-    * ``constrain(scene, params, position, velocity, walls_fn)`` -> (position, velocity)
-    * ``after_pairs(scene, params, fields, walls, reduced, own)`` -> {quantity: (N, ...) array},
-      called once the pair sums are reduced; ``reduced[name]`` holds the reduced pair
-      terms of each effect named in ``reads_reduced`` ({quantity: (N, ...)}), and ``own``
-      is what this effect's ``particle`` returned (so work shared by both is done once).  A term that
-      is a per-particle linear map of another effect's pair sum belongs here, not in
-      ``pair``: applied per pair it costs a gather and a small matrix product per pair.
-
-    Quantities are ``acceleration`` (N, D) in m/s^2 and ``density_rate`` (N,) in kg/m^3/s.
+    Class attributes:
+      name: the name a scene's ``effects`` list gives it.
+      section: the config section it is built from (an attribute of
+        :class:`~sphjax.config.SceneConfig`), or None.
+      shifts: it moves particles after the step (``shift_*`` hooks).
+    Instance attribute:
+      own_reduced: quantities of its own pair terms that ``after_pairs`` reads, reduced
+        apart from the other effects' terms.
     """
 
-    name: str = "effect"
-    reads_reduced: ClassVar[tuple] = ()
+    name: ClassVar[str] = "effect"
+    section: ClassVar[str | None] = None
+    shifts: ClassVar[bool] = False
+
+    @classmethod
+    def from_scene(cls, scene) -> "Effect":
+        """The effect configured for ``scene``: by default from its config section's fields
+        (which must be the effect's fields), else with no fields."""
+        if cls.section is None:
+            return cls()
+        return cls(**getattr(scene.config, cls.section).model_dump())
+
+    @property
+    def own_reduced(self) -> tuple:
+        return ()
+
+    def wall_keys(self) -> dict:
+        """The ghost sums the ``wall`` hook reads: kernel quantity -> table row keys
+        (:data:`sphjax.effects.walls.tables.ROW_KEYS`), gathered once for all effects."""
+        return {}
 
     def pair(self, ctx: PairContext) -> dict:
         return {}
 
-    def after_pairs(self, scene, params, fields, walls, reduced, own) -> dict:
+    def particle(self, ctx: ParticleContext) -> dict:
         return {}
 
-    def particle(self, scene, params, fields, walls) -> dict:
+    def wall(self, ctx) -> dict:
+        return {}
+
+    def after_pairs(self, ctx: ParticleContext, reduced: dict, own: dict) -> dict:
+        return {}
+
+    def kinematics(self, time) -> dict:
         return {}
 
     def constrain(self, scene, params, position, velocity, walls_fn):

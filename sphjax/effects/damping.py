@@ -6,6 +6,7 @@ along ``axis`` (either direction), so reflections do not pollute long runs.
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import jax.numpy as jnp
 
@@ -14,10 +15,16 @@ from sphjax.effects.base import Effect
 
 @dataclasses.dataclass(frozen=True)
 class DampingZone(Effect):
-    name: str = "damping"
+    """The ``damping`` section: ``axis``, ``start`` and ``end`` (m) of the zone, ``rate`` (1/s)."""
+    axis: int = 0
+    start: float = 0.0
+    end: float = 1.0
+    rate: float = 10.0
 
-    def particle(self, scene, params, fields, walls):
-        zone = scene.config.damping
-        x = fields["position"][:, zone.axis]
-        s = jnp.clip((x - zone.start) / (zone.end - zone.start), 0.0, 1.0)
-        return {"acceleration": -zone.rate * (s * s)[:, None] * fields["velocity"]}
+    name: ClassVar[str] = "damping"
+    section: ClassVar[str] = "damping"
+
+    def particle(self, ctx):
+        x = ctx.position[:, self.axis]
+        s = jnp.clip((x - self.start) / (self.end - self.start), 0.0, 1.0)
+        return {"acceleration": -self.rate * (s * s)[:, None] * ctx.velocity}

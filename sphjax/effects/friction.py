@@ -15,7 +15,7 @@ from the wall; u_tau is solved by a fixed number of fixed-point iterations (diff
 no data-dependent control flow).  The wall stress tau_w = rho u_tau^2, against u_t, is
 spread over the fluid next to the wall with the weight phi(d) = gamma(d) / lambda, where
 gamma(d) is the share of a particle's kernel mass beyond the wall (the walls' ghost
-lattice sum, :func:`sphjax.effects.walls.body_cut_fractions`) and lambda = Delta
+lattice sum ``W``, :mod:`sphjax.effects.walls.tables`) and lambda = Delta
 sum_k gamma((k + 1/2) Delta) over the rows of an ideal lattice.  So a fluid lattice
 column against the wall loses momentum rho u_tau^2 per unit area and time, whatever the
 resolution, and the weight is smooth in the distance (differentiable in the SDF's
@@ -24,21 +24,23 @@ parameters):
   a_i = -sum_b u_tau^2(u_t, y) phi(d_ib) u_t / |u_t|.
 
 Config ``wall_friction``: ``kinematic_viscosity`` nu (m^2/s, water 1.0e-6) and
-``roughness`` k_s (m, 0 for a smooth wall).  With the ``impulse`` effect the record
-includes this shear: each wall takes the reaction -m_i a_ib of its share (along the wall,
-so the bins' normal impulse, which the design losses read, does not change; the bins'
+``roughness`` k_s (m, 0 for a smooth wall).  The shear is a wall term like the others, so
+with the ``impulse`` record each wall takes the reaction -m_i a_ib of its share (along the
+wall, so the bins' normal impulse, which the design losses read, does not change; the bins'
 impulse vectors, the parts' totals and their peak forces do).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import jax.numpy as jnp
 import numpy as np
 
 from sphjax.effects.base import Effect
-from sphjax.effects.walls import body_cut_fractions, ghost_tables, wall_velocity
+from sphjax.effects.walls.bodies import vector_from_array
+from sphjax.effects.walls.tables import ghost_tables
 
 KAPPA = 0.41              # von Karman constant
 LOG_B = 5.2               # smooth-wall additive constant of the log law
@@ -64,38 +66,43 @@ def friction_velocity(speed, y, nu, roughness, iterations: int = ITERATIONS):
     return jnp.where(y * u_lin / nu < Y_PLUS_SUBLAYER, u_lin, u_tau)
 
 
-def layer_weight(scene, distance):
-    """phi(d) (1/m), (N, B): the kernel-mass share beyond each wall divided by its
-    integral over a lattice column, so that sum over the rows of Delta phi is 1."""
+def layer_weight(scene, cut):
+    """phi(d) (1/m), (N, B): the kernel-mass share beyond each wall, ``cut`` (N, B) (V times the
+    ghost sum ``W`` over the lattice's kernel mass), divided by its integral over a lattice
+    column, so that the sum over the rows of Delta phi is 1."""
     tables = ghost_tables(scene, "pressure")
     spacing = tables.spacing
     rows = (np.arange(int(np.ceil(tables.grid[-1] / spacing)) + 1) + 0.5) * spacing
     share = scene.volume * np.interp(rows, tables.grid, tables.single["W"], right=0.0) / tables.mass
     lam = spacing * float(np.sum(share))                                                  # m
-    return body_cut_fractions(scene, "pressure", distance) / lam
+    return cut / lam
 
 
 @dataclasses.dataclass(frozen=True)
 class WallFriction(Effect):
     """The log-law wall shear stress on the fluid next to every wall (module docstring)."""
-    name: str = "wall_friction"
+    kinematic_viscosity: float = 1.0e-6
+    roughness: float = 0.0
 
-    def particle(self, scene, params, fields, walls):
-        d, n = walls                                   # (N, B), (N, B, D)
-        if d.shape[1] == 0:
-            return {}
-        conf = scene.config.wall_friction
-        v = fields["velocity"]
-        u_wall = wall_velocity(scene, params, v.dtype)
+    name: ClassVar[str] = "wall_friction"
+    section: ClassVar[str] = "wall_friction"
+
+    def wall_keys(self):
+        return {"pressure": ("W",)}
+
+    def wall(self, w):
+        scene = w.scene
+        d, n = w.distance_array, w.normal_array                                          # (N, B), (N, B, D)
+        v = w.velocity
+        u_wall = w.wall_velocity
         rel = v[:, None, :] if u_wall is None else v[:, None, :] - u_wall[None]         # (N, B, D)
         u_t = rel - jnp.sum(rel * n, axis=-1, keepdims=True) * n
         speed2 = jnp.sum(u_t * u_t, axis=-1)
         speed = jnp.sqrt(jnp.maximum(speed2, 1e-24))
         y = jnp.maximum(d, 0.25 * scene.spacing)
-        u_tau = friction_velocity(speed, y, conf.kinematic_viscosity, conf.roughness)
-        coef = u_tau * u_tau / speed * layer_weight(scene, d)                             # (N, B), 1/s
+        u_tau = friction_velocity(speed, y, self.kinematic_viscosity, self.roughness)
+        sums = w.sums("pressure")
+        cut = scene.volume * sums.row_array("W") / sums.tables.mass
+        coef = u_tau * u_tau / speed * layer_weight(scene, cut)                             # (N, B), 1/s
         per_body = -coef[..., None] * u_t                                                  # (N, B, D)
-        out = {"acceleration": jnp.sum(per_body, axis=1)}
-        if scene.has("impulse"):
-            out["wall_friction_acceleration"] = per_body      # each wall's share, for the impulse record
-        return out
+        return {"acceleration": vector_from_array(per_body, w.layout)}

@@ -1,7 +1,8 @@
-"""Uniform body force g (a differentiable parameter, ``params["gravity"]``)."""
+"""Uniform body force g (a differentiable parameter, ``Params.gravity``)."""
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import jax.numpy as jnp
 
@@ -10,7 +11,8 @@ from sphjax.effects.base import Effect
 
 @dataclasses.dataclass(frozen=True)
 class Gravity(Effect):
-    name: str = "gravity"
+    """a_i += g, with g = ``Params.gravity`` (D,) m/s^2 (the scene's ``gravity`` vector)."""
+    name: ClassVar[str] = "gravity"
 
-    def particle(self, scene, params, fields, walls):
-        return {"acceleration": jnp.broadcast_to(params["gravity"], fields["velocity"].shape)}
+    def particle(self, ctx):
+        return {"acceleration": jnp.broadcast_to(ctx.params.gravity, ctx.velocity.shape)}

@@ -26,7 +26,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
     Returns:
       (grid, lower, upper): the GridSDF and the domain corners (D,) in m.
     """
-    from sphjax.config import resolve_data_path
+    from sphjax.data import resolve_data_path
     coast = coast.model_copy(update={k: resolve_data_path(getattr(coast, k))
                                      for k in ("mesh", "raster", "profile") if getattr(coast, k)})
     h = coast.sdf_spacing or spacing

@@ -6,14 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sphjax.config import ConfigError
+from sphjax.errors import GeometryError
 from sphjax.geometry.grid import GridSDF, sample_grid
 
 SUFFIXES = {".stl", ".obj", ".ply", ".glb", ".gltf", ".off"}
-
-
-class GeometryError(ConfigError):
-    """A geometry input problem; the message names the file and the defect."""
 
 
 def load_mesh(path, scale=1.0, repair: bool = False, to_origin: bool = True):

@@ -5,7 +5,6 @@ be vmapped over particles and differentiated with respect to its parameters.
 """
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 
 
@@ -141,36 +140,3 @@ def polygon_area(vertices):
     """Signed-area magnitude of a (K, 2) polygon (shoelace), m^2."""
     a, b = vertices, jnp.roll(vertices, -1, axis=0)
     return 0.5 * jnp.abs(jnp.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
-
-
-# type name -> (function, ordered parameter names)
-SHAPES = {
-    "box": (box, ("center", "half_size")),
-    "rounded_box": (rounded_box, ("center", "half_size", "radius")),
-    "sphere": (sphere, ("center", "radius")),
-    "halfspace": (halfspace, ("point", "normal")),
-    "capsule": (capsule, ("a", "b", "radius")),
-    "cylinder": (cylinder, ("center", "radius", "half_height")),
-    "mound": (mound, ("center", "base", "crest_height", "crest_width", "slope", "half_length", "angle")),
-    "crest_profile": (crest_profile, ("center", "base", "width", "heights", "half_length", "angle")),
-}
-
-
-def _register_grid():
-    from sphjax.geometry.grid import grid_sdf
-    SHAPES["grid"] = (grid_sdf, ("origin", "spacing", "values"))
-
-
-_register_grid()
-
-
-def shape_sdf(kind: str, x, params: dict):
-    """Evaluate the primitive ``kind`` at one point with a dict of its parameters."""
-    fn, names = SHAPES[kind]
-    return fn(x, *[params[n] for n in names])
-
-
-def sdf_and_normal(fn, x):
-    """Value and unit gradient of a scalar SDF ``fn(x)`` at one point."""
-    d, g = jax.value_and_grad(fn)(x)
-    return d, g / safe_norm(g)

@@ -19,13 +19,13 @@ time over which the parameter has acted):
     2^3 = 8 (a free-falling centroid gives n^2; chaotic amplification would be exponential).
     Gravity acts from step 0: checked over n = 250 -> 500 -> 1000 -> 2000.  The obstacle
     (centre, half size) acts from the step n_c at which the bore first comes within the
-    kernel support of it (:func:`sphjax.stability.contact_step`; ~820 steps here); every
+    kernel support of it (:func:`experiments.stability.cases.contact_step`; ~820 steps here); every
     derivative with respect to it is exactly zero before, so its rollout is differentiated
     from n_c on, to step 2,000 in 8 equal frames of E/8 (E = 2000 - n_c), and it is checked
     over the elapsed time E/4 -> E/2 -> E.  Measured against n instead (1000 -> 2000, as this
     test did until 2026-12-18, a strict xfail), the ratio is that of a gradient 2,000 - n_c
     steps old to one 1,000 - n_c ~ 180 steps old, which measures the onset, not the growth.
-    The scheme: artificial viscosity alpha = 0.1 (:func:`sphjax.stability.obstacle_dam_break`).
+    The scheme: artificial viscosity alpha = 0.1 (:func:`experiments.stability.cases.obstacle_dam_break`).
     With the 0.02 of the other cases the full size (a/dx = 20, 2,000 steps after contact)
     fails the criterion, x13.4 and x22.1 per doubling: the splashing flow's tangent dynamics
     are chaotic there; particle shifting makes it worse (x16.4, x97.2), the quadratic term
@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 from stability_util import shared
 
 pytestmark = pytest.mark.slow

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import pytest
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 from stability_util import report, shared
 
 pytestmark = pytest.mark.slow

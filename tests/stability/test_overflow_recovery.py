@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 import sphjax
-from sphjax import stability as st
+from experiments.stability import cases as st
 
 
 def test_overflow_mid_run_recovers_with_identical_trajectory():

@@ -10,14 +10,14 @@ Criteria, on every frame from t = 0 to 20 s:
   * velocity: max |u| < 0.01 sqrt(g H);
   * flat surface: the free surface, the top particle of each lattice column (particles
     within dx horizontally of points every dx across the tank; see
-    :func:`sphjax.stability.surface_span`) spans less than dx from its lowest to its highest point.
+    :func:`experiments.stability.cases.surface_span`) spans less than dx from its lowest to its highest point.
 """
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from sphjax import stability as st
+from experiments.stability import cases as st
 from stability_util import report, shared
 
 pytestmark = pytest.mark.slow

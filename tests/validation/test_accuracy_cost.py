@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphjax import accuracy_cost as ac
+from experiments.accuracy_cost import sweep as ac
 
 pytestmark = pytest.mark.slow
 

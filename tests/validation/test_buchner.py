@@ -3,9 +3,9 @@
 
 Two measures of the wall pressure (experiments/validation/dam_break_buchner.py has the
 full-resolution runs):
-  * the wall load, :func:`sphjax.recorders.wall_pressure`: the normal force the wall takes
+  * the wall load, :func:`sphjax.post.recorders.wall_pressure`: the normal force the wall takes
     per unit area (Newton's third law on the wall terms), what a transducer measures;
-  * the particle probe, :func:`sphjax.recorders.probe_pressure`: a Shepard average of the
+  * the particle probe, :func:`sphjax.post.recorders.probe_pressure`: a Shepard average of the
     pressures of the particles within the kernel support of the wall point.
 At rest both are rho0 g (H - y); both are held to the plateau criterion.  The probe reads
 the pressures of the first particle layer, which carried an excess in the run-up (probe
@@ -24,8 +24,8 @@ import pytest
 
 import sphjax
 from conftest import shared
-from sphjax.recorders import probe_pressure, wall_pressure
-from sphjax.validation import (BUCHNER_DEPTH, BUCHNER_PLATEAU, buchner_config, free_surface, impact_time,
+from sphjax.post.recorders import probe_pressure, wall_pressure
+from experiments.validation.metrics import (BUCHNER_DEPTH, BUCHNER_PLATEAU, buchner_config, free_surface, impact_time,
                                plateau_pressure)
 
 ROOT = Path(__file__).resolve().parents[2]

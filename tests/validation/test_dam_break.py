@@ -4,7 +4,7 @@ and a coarse 3D column extruded across a thin tank.
 
 The front is the largest x of main-body particles within 3 dx of the floor, plus dx/2:
 particles closer than 1.5 dx are linked and only the largest linked body counts, so
-spray and isolated drops are ignored (:func:`sphjax.recorders.surge_front`).
+spray and isolated drops are ignored (:func:`sphjax.post.recorders.surge_front`).
 """
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ import pytest
 
 import sphjax
 from conftest import shared
-from sphjax.recorders import column_height, surge_front
-from sphjax.validation import MM_FRONT_WINDOW, MM_MAX_SHIFT, martin_moyce_scores
+from sphjax.post.recorders import column_height, surge_front
+from experiments.validation.metrics import MM_FRONT_WINDOW, MM_MAX_SHIFT, martin_moyce_scores
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"

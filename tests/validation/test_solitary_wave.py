@@ -2,7 +2,7 @@
 d/dx = 20 (11,490 particles, quintic spline), run while the crest travels 10 d.
 
 How it is measured: the surface elevation is the particles' volume per unit length,
-Gaussian-smoothed over 8 dx (sphjax.recorders.surface_elevation), and the crest is the
+Gaussian-smoothed over 8 dx (sphjax.post.recorders.surface_elevation), and the crest is the
 vertex of a parabola fitted within 8 dx of its maximum (recorders.wave_crest).  The
 celerity is the least-squares slope of x_crest(t) over all frames; the amplitude change
 compares the last crest height with the first, both measured the same way.
@@ -21,7 +21,7 @@ import pytest
 
 import sphjax
 from conftest import shared
-from sphjax.recorders import wave_crest
+from sphjax.post.recorders import wave_crest
 from sphjax.waves import solitary_celerity, solitary_surface
 
 ROOT = Path(__file__).resolve().parents[2]

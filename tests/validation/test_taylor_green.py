@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import simulate
-from sphjax.validation import read_reference
+from sphjax import xla as simulate
+from sphjax.post.reference import read_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "taylor_green_2d.yaml"

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax.recorders import shoreline, surge_front
+from sphjax.post.recorders import shoreline, surge_front
 from sphjax.waves import solitary_celerity
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,7 +46,7 @@ def test_beach_run_is_stable_and_contained(beach):
 
 
 def test_wave_travels_at_the_solitary_celerity_offshore(beach):
-    from sphjax.recorders import wave_crest
+    from sphjax.post.recorders import wave_crest
     scene, result = beach
     t = result.frames["time"]
     sel = t <= 0.45                                      # crest on the flat bed (toe at 1.3 m)

@@ -35,6 +35,8 @@ import numpy as np
 
 import sphjax
 from sphjax import design
+from sphjax.driver import Reallocating
+from sphjax.geometry.sdf import mound_section
 from sphjax.state import Status
 
 HERE = Path(__file__).resolve().parent
@@ -43,7 +45,7 @@ ROOT = HERE.parents[2]
 
 def forwards_per_iteration(conf, params) -> int:
     """Forward rollouts one finite-difference iteration costs: (2 P + 1) x members."""
-    p = sum(int(np.size(params["solids"][conf.structure][k])) for k in conf.variables)
+    p = sum(int(np.size(params.solids[conf.structure][k])) for k in conf.variables)
     return (2 * p + 1) * conf.smoothing.members
 
 
@@ -77,14 +79,11 @@ def evaluate(fn, designs, batch, log=print, label=""):
 def evaluate_regrowing(make_fn, designs, batch, capacity_factor, label=""):
     """:func:`evaluate` with ``make_fn(capacity_factor)``, re-allocating the neighbour
     buffers 1.5x larger while any design's status is a neighbour overflow alone (a blown-up
-    rollout sets more bits and is returned as it is)."""
-    cap = capacity_factor
-    while True:
-        losses, statuses = evaluate(make_fn(cap), designs, batch, label=label)
-        if not any(s == Status.NEIGHBOUR_OVERFLOW for s in statuses) or cap > 8.0:
-            return losses, statuses, cap
-        cap *= 1.5
-        print(f"{label} neighbour list overflowed: re-allocating with capacity factor {cap:.2f}")
+    rollout sets more bits and is returned as it is; sphjax.driver.Reallocating)."""
+    fn = Reallocating(make_fn, capacity_factor, log=lambda line: print(f"{label} {line}"))
+    losses, statuses = fn.run(lambda f: evaluate(f, designs, batch, label=label),
+                              lambda out: any(s == Status.NEIGHBOUR_OVERFLOW for s in out[1]))
+    return losses, statuses, fn.capacity
 
 
 def expected_best_of(losses, k):
@@ -98,8 +97,8 @@ def expected_best_of(losses, k):
 
 def section(study, vars_):
     p = design.with_variables(study.scene.initial_params(), study.config.structure, vars_)
-    q = p["solids"][study.config.structure]
-    return np.asarray(sphjax.geometry.sdf.mound_section(q["center"][0], q["base"], q["crest_height"],
+    q = p.solids[study.config.structure]
+    return np.asarray(mound_section(q["center"][0], q["base"], q["crest_height"],
                                                         q["crest_width"], q["slope"]))
 
 
@@ -178,13 +177,13 @@ def main(argv=None):
         for _ in range(n_random):
             v = {}
             for k, b in conf.variables.items():
-                shape = np.shape(params0["solids"][conf.structure][k])
+                shape = np.shape(params0.solids[conf.structure][k])
                 lo = np.broadcast_to(np.asarray(b.lower, float), shape)
                 hi = np.broadcast_to(np.asarray(b.upper, float), shape)
                 v[k] = lo + rng.uniform(size=shape) * (hi - lo)
             p = design.project(scene, conf, design.with_variables(params0, conf.structure, v))
             designs.append(p)
-            vars_list.append({k: np.asarray(p["solids"][conf.structure][k]).tolist() for k in conf.variables})
+            vars_list.append({k: np.asarray(p.solids[conf.structure][k]).tolist() for k in conf.variables})
         t0 = time.perf_counter()
         losses, statuses, _ = evaluate_regrowing(
             lambda cap: batched_loss(scene, conf, m, conf.smoothing.sigma, conf.smoothing.seed, capacity_factor=cap),

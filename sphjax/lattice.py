@@ -1,5 +1,5 @@
-"""Initial particle fill: square and hexagonal lattices in 2D, cubic and HCP in 3D,
-clipped to a region given by a signed-distance function."""
+"""The initial particle lattices: square and hexagonal in 2D, cubic and HCP in 3D, clipped
+to a region given by a signed-distance function."""
 from __future__ import annotations
 
 import numpy as np

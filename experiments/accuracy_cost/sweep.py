@@ -1,15 +1,15 @@
 """What accuracy costs: error against reference data versus wall time, compile time and
 memory, for the choices a user makes (resolution, kernel, density method, viscosity, dt
-factor, precision, neighbour policy) on the five validation cases.  ``sphjax study
-accuracy-cost --help``; ``python experiments/accuracy_cost/run.py`` is the same command.
+factor, precision, neighbour policy) on the five validation cases.
+``python experiments/accuracy_cost/run.py --help``.
 
 The sweep is one choice at a time around a baseline (the validation configs), plus a
 resolution ladder of the baseline, not a full factorial.  Each run is scored with the
-metric code of :mod:`sphjax.validation`:
+metric code of :mod:`experiments.validation.metrics`:
 
 - ``dam_break``: mean relative error of the surge front x/a against Martin & Moyce (1952)
   Table 2 over T = t sqrt(2g/a) in [0.8, 3.3], with a start-time shift fitted within
-  |shift| <= 0.2 (:func:`sphjax.validation.martin_moyce_scores`, key ``front``).
+  |shift| <= 0.2 (:func:`experiments.validation.metrics.martin_moyce_scores`, key ``front``).
 - ``buchner``: the worse of the relative errors of the impact time (first tau = t sqrt(g/H)
   with p/(rho g H) > 0.25 at the far-wall probe, y = 0.2H) and of the plateau (mean p* over
   tau in [3.2, 4.2]), both measured the same way on the Buchner (2002) data.
@@ -42,10 +42,9 @@ from typing import Callable
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
-OUT = ROOT / "experiments" / "accuracy_cost" / "out"
+OUT = Path(__file__).resolve().parent / "out"
 
 G = 9.81
 DAM_A = 0.05715              # Martin & Moyce column width a, m
@@ -85,7 +84,7 @@ class Case:
 
 def _file_raw(config: str, resolution: int, length: float, overrides: list[str]) -> dict:
     from sphjax.config import load_config
-    conf = load_config(CONFIGS / config, [f"particles.spacing={length / resolution!r}"] + overrides)
+    conf = load_config(config, [f"particles.spacing={length / resolution!r}"] + overrides)
     return conf.model_dump(mode="json")
 
 
@@ -94,8 +93,8 @@ def _dam_break_raw(res):
 
 
 def _dam_break_score(scene, frames):
-    from sphjax.recorders import surge_front
-    from sphjax.validation import martin_moyce_scores
+    from sphjax.post.recorders import surge_front
+    from experiments.validation.metrics import martin_moyce_scores
     front = surge_front(frames["position"], scene.spacing)
     s = martin_moyce_scores(frames["time"], front, None, DAM_A, G, DATA / "mm1952_n2_a225in_table2_front.csv",
                             None)
@@ -104,13 +103,13 @@ def _dam_break_score(scene, frames):
 
 
 def _buchner_raw(res):
-    from sphjax.validation import buchner_config
+    from experiments.validation.metrics import buchner_config
     return buchner_config(res, 4.3, frame_tau=0.02)
 
 
 def _buchner_score(scene, frames):
-    from sphjax.recorders import probe_pressure
-    from sphjax.validation import BUCHNER_DEPTH, buchner_scores
+    from sphjax.post.recorders import probe_pressure
+    from experiments.validation.metrics import BUCHNER_DEPTH, buchner_scores
     H = BUCHNER_DEPTH
     rho0 = scene.eos.rest_density
     tau = frames["time"] * np.sqrt(G / H)
@@ -127,7 +126,7 @@ def _hydrostatic_raw(res):
 
 
 def _hydrostatic_score(scene, frames):
-    from sphjax.validation import hydrostatic_scores
+    from experiments.validation.metrics import hydrostatic_scores
     s = hydrostatic_scores(frames["position"][-1], frames["pressure"][-1] - scene.eos.background_pressure,
                            scene.spacing, scene.smoothing_length, scene.eos.rest_density,
                            float(np.linalg.norm(scene.gravity)))
@@ -139,7 +138,7 @@ def _taylor_green_raw(res):
 
 
 def _taylor_green_score(scene, frames):
-    from sphjax.validation import decay_rate, taylor_green_rate
+    from experiments.validation.metrics import decay_rate, taylor_green_rate
     speed = np.linalg.norm(frames["velocity"], axis=-1).max(axis=1)
     b = decay_rate(frames["time"], speed)
     return {"error": abs(b / taylor_green_rate(TG_RE) - 1), "decay_rate": b}
@@ -150,7 +149,7 @@ def _solitary_raw(res):
 
 
 def _solitary_score(scene, frames):
-    from sphjax.validation import solitary_wave_scores
+    from experiments.validation.metrics import solitary_wave_scores
     s = solitary_wave_scores(frames["time"], frames["position"], scene.spacing, SOL_DEPTH, SOL_HEIGHT, SOL_LENGTH,
                              float(np.linalg.norm(scene.gravity)))
     return {"error": max(abs(s["celerity_error"]), abs(s["amplitude_change"])),
@@ -285,24 +284,6 @@ def _memory(compiled) -> dict:
     return out
 
 
-def _initial_frame(scene, state) -> dict:
-    """The t = 0 frame record on the host, in original particle order (as
-    ``Simulation.frame_record`` gives it, neighbour counts left at 0), without a compile."""
-    pid = np.asarray(state.particle_id)
-
-    def unperm(a):
-        a = np.asarray(a)
-        out = np.zeros_like(a)
-        out[pid] = a
-        return out
-
-    rho = unperm(state.density)
-    return {"position": unperm(state.position)[None], "velocity": unperm(state.velocity)[None],
-            "density": rho[None], "pressure": np.asarray(scene.eos.pressure(rho))[None],
-            "neighbour_count": np.zeros((1, len(pid)), np.int32), "time": np.asarray(state.time)[None],
-            "status": np.asarray(state.status)[None]}
-
-
 def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_reallocations: int = 4):
     """Run a scene to its end as one compiled rollout and time it.
 
@@ -322,34 +303,25 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
       stopped: instability or overflow).
     """
     import jax
+    from sphjax.driver import Driver, NeighbourOverflow
     from sphjax.simulate import build
     from sphjax.state import Status
     sim = build(scene)
     params, state0, nbrs = sim.init()
-    first = _initial_frame(scene, state0)
-    rollout = sim.jit(sim.rollout_fn, static_argnums=3)
-    cap = scene.config.neighbours.capacity_factor
-    compile_s, error, walls, cpus = 0.0, None, [], []
-    reallocations, overflow_s = 0, 0.0
-    while True:
-        t0 = time.perf_counter()
-        compiled = rollout.lower(params, state0, nbrs, scene.n_frames).compile()
-        compile_s += time.perf_counter() - t0
-        c0, t0 = time.process_time(), time.perf_counter()
-        state, nb, frames = compiled(params, state0, nbrs)
-        jax.block_until_ready(frames)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        if int(state.bad_status) == Status.NEIGHBOUR_OVERFLOW and reallocations < max_reallocations:
-            reallocations += 1
-            overflow_s += wall
-            cap *= 1.5
-            nbrs = sim.neighbours.allocate(state0.position, cap, volume=scene.volume)
-            continue
-        break
-    walls.append(wall)
-    cpus.append(cpu)
+    records0 = sim.init_records()
+    driver = Driver(sim, params, max_reallocations=max_reallocations)
+    first = driver.initial_frame(state0, nbrs)
+    try:
+        step = driver.advance(state0, nbrs, records0, scene.n_frames)       # the whole run, one call
+    except NeighbourOverflow:
+        raise RuntimeError("the neighbour list kept overflowing after re-allocation") from None
+    walls, cpus = [step.wall], [step.cpu]
+    state, nb, frames = step.state, step.nbrs, step.frames
+    start_nbrs = step.start_nbrs
+    compiled = driver.program(state0, start_nbrs, records0, scene.n_frames)
     status = np.asarray(frames["status"])
     frames = {k: np.concatenate([first[k], np.asarray(v)]) for k, v in frames.items()}
+    error = None
     if status.any():
         bad = int(np.nonzero(status)[0][0])
         error = (f"stopped at step {int(state.bad_step)} (t = {int(state.bad_step) * scene.dt:.4g} s): "
@@ -358,13 +330,14 @@ def timed_run(scene, repeats: int = 3, time_budget_s: float = 20.0, max_realloca
     else:
         while len(walls) < repeats and sum(walls) < time_budget_s:
             c0, t0 = time.process_time(), time.perf_counter()
-            jax.block_until_ready(compiled(params, state0, nbrs)[2])
+            jax.block_until_ready(compiled(params, state0, start_nbrs, records0)[3])
             walls.append(time.perf_counter() - t0)
             cpus.append(time.process_time() - c0)
     stats = {"wall_s": statistics.median(walls), "walls": walls, "cpu_s": statistics.median(cpus),
-             "compile_s": compile_s, "load_avg": os.getloadavg()[0],
+             "compile_s": driver.compile_time, "load_avg": os.getloadavg()[0],
              "steps": scene.n_frames * scene.steps_per_frame, "rebuilds": int(nb.rebuilds),
-             "reallocations": reallocations, "overflow_s": overflow_s, "error": error, **_memory(compiled)}
+             "reallocations": driver.reallocations, "overflow_s": driver.overflow_time, "error": error,
+             **_memory(compiled)}
     return frames, stats
 
 
@@ -702,7 +675,7 @@ def _unplain(row: dict) -> dict:
 
 def write_outputs(rows: list[dict], out_dir: Path, meta: dict | None = None) -> dict:
     """Write results.nc, results.md and the Pareto plots into ``out_dir``; returns the paths."""
-    from sphjax.io import write_netcdf
+    from sphjax.post.io import write_netcdf
     out_dir.mkdir(parents=True, exist_ok=True)
     ds = to_dataset(rows, meta)
     nc = write_netcdf(ds, out_dir / "results.nc")
@@ -730,7 +703,7 @@ def _parse_resolutions(text: str | None, cases) -> dict:
 
 def main(argv=None) -> int:
     """Run the sweep and write the outputs.  Returns the exit code."""
-    p = argparse.ArgumentParser(prog="sphjax study accuracy-cost", description=__doc__.split("\n\n")[0],
+    p = argparse.ArgumentParser(prog="python experiments/accuracy_cost/run.py", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, from {', '.join(CASES)}")
     p.add_argument("--settings", default=None,
@@ -772,11 +745,11 @@ def main(argv=None) -> int:
     specs = plan(cases, settings, _parse_resolutions(args.resolutions, cases), args.quick)
     from sphjax.bench import environment
     env = environment()
-    print(f"sphjax study accuracy-cost: {len(specs)} runs; {env}", flush=True)
+    print(f"accuracy-cost sweep: {len(specs)} runs; {env}", flush=True)
     t0 = time.perf_counter()
     rows = sweep(specs, args.repeats, args.time_budget, rows_path=rows_path)
     total = time.perf_counter() - t0
-    command = "sphjax study accuracy-cost " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python experiments/accuracy_cost/run.py " + " ".join(sys.argv[1:] if argv is None else argv)
     out = write_outputs(rows, out_dir, {"environment": env, "total_wall_s": f"{total:.0f}", "command": command})
     print()
     print(markdown(out["dataset"]))

@@ -36,7 +36,7 @@ import sphjax
 from sphjax.bench import scaled_scene
 from sphjax.simulate import build
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FULL = ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"]
 REFERENCE = "all five (reference)"
 
@@ -63,17 +63,19 @@ def dam_break_variants() -> dict:
 def _compiled(scene, steps):
     sim = build(scene)
     params, state, nbrs = sim.init(capacity_factor=1.5)
+    records = sim.init_records()
 
-    def many(params, state, nbrs):
+    def many(params, state, nbrs, records):
         def body(c, _):
-            s, n, _ = sim.step_fn(params, *c)
-            return (s, n), None
-        (state, nbrs), _ = jax.lax.scan(body, (state, nbrs), None, length=steps)
-        return state, nbrs
+            s, n, r = c
+            s, n, rec = sim.step_fn(params, s, n)
+            return (s, n, sim.accumulate(r, rec)), None          # the observers' records, as a run keeps them
+        (state, nbrs, records), _ = jax.lax.scan(body, (state, nbrs, records), None, length=steps)
+        return state, nbrs, records
 
-    fn = sim.jit(many).lower(params, state, nbrs).compile()
-    jax.block_until_ready(fn(params, state, nbrs))
-    return lambda: jax.block_until_ready(fn(params, state, nbrs))
+    fn = sim.jit(many).lower(params, state, nbrs, records).compile()
+    jax.block_until_ready(fn(params, state, nbrs, records))
+    return lambda: jax.block_until_ready(fn(params, state, nbrs, records))
 
 
 def measure(runners: dict, repeats: int, steps: int, samples: dict | None = None) -> dict:

@@ -1,7 +1,7 @@
 """Host-side measurements on saved frames: surge-front position, residual column height
 and kernel-weighted pressure probes, as used by the dam-break validations.
 
-Every function here takes numpy arrays from :attr:`sphjax.runner.Result.frames` (or the
+Every function here takes numpy arrays from :attr:`sphjax.Result.frames` (or the
 matching variables of ``result.nc``) and returns numpy arrays in SI units.
 """
 from __future__ import annotations
@@ -142,7 +142,7 @@ def probe_pressure(frames: dict, point, h: float, mass=None, kernel: str = "wend
 def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None) -> np.ndarray:
     """Normal load per unit wall area at a point on a wall, from the wall's force on the fluid.
 
-    Each particle i feels the wall terms of :class:`sphjax.effects.walls.Walls`; by Newton's
+    Each particle i feels the wall terms of the scene's effects (:mod:`sphjax.effects.walls`); by Newton's
     third law it pushes wall b with ``f_i = m_i a_ib . n_ib`` (N, per unit depth in 2D; n_ib
     the wall's normal into the fluid, a_ib the acceleration that wall gives particle i).
     The load is spread along the wall with a normalised (D-1)-dimensional window of the
@@ -169,8 +169,10 @@ def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None
     import jax
     import jax.numpy as jnp
 
-    from sphjax.effects.walls import Walls, wall_geometry
-    from sphjax.simulate import jit as sim_jit
+    from sphjax.effects.walls import wall_geometry
+    from sphjax.effects.walls.bodies import vector_columns
+    from sphjax.simulate import build
+    from sphjax.xla import jit as sim_jit
 
     if not scene.walls:
         raise ValueError("wall_pressure needs a scene with walls")
@@ -194,14 +196,15 @@ def wall_pressure(scene, frames: dict, point, body: int | None = None, mass=None
     prof = np.asarray(kernel.shape(jnp.asarray(q)), float)
     area = 2.0 * np.trapezoid(prof, q) if dim == 2 else 2.0 * np.pi * np.trapezoid(prof * q, q)
     background = scene.eos.background_pressure
-    walls = Walls()
+    sim = build(scene)
 
     @sim_jit
     @jax.vmap
     def loads(params, x, v, rho, p):
         fields = {"position": x, "velocity": v, "density": rho, "pressure": p - background, "mass": mass}
         geom = wall_geometry(scene, params, x)
-        acc, _ = walls.body_terms(scene, params, fields, geom)
+        terms = sim.rates.wall_terms(params, fields, geom)
+        acc = vector_columns(terms.acceleration, range(len(scene.walls)))   # (N, B, D)
         d, nrm = geom[0][:, body], geom[1][:, body]
         force = mass * jnp.sum(acc[:, body] * nrm, axis=-1)              # (N,) into the wall
         foot = x - d[:, None] * nrm
@@ -337,12 +340,12 @@ def shoreline(positions: np.ndarray, spacing: float, axis: int = 0, vertical: in
 
 
 # ------------------------------------------------------------------ colour and free surface
-def _params_at(scene, time: float) -> dict:
+def _params_at(scene, time: float):
     """The scene's params with the wall state at ``time`` (the piston's position), host side."""
     params = scene.initial_params()
     if scene.wavemaker is not None:
         x, u = scene.wavemaker.at(float(time))
-        params = {**params, "wavemaker": {"position": np.float64(x), "velocity": np.float64(u)}}
+        params = params.replace(moving={"wavemaker": {"position": np.float64(x), "velocity": np.float64(u)}})
     return params
 
 

@@ -1,10 +1,9 @@
 """Hard stability cases (issue 5): their scenes and the criteria they are judged by, shared
-by the reduced CI tests in tests/stability/ and the full-size runs in experiments/stability/.
+by the reduced CI tests in tests/stability/ and the full-size runs of run.py here.
 
-Every case is run by :func:`run_checked`, a thin host driver over ``Simulation.rollout_fn``
-that keeps the initial and final :class:`~sphjax.state.ParticleState` (so particle masses
-can be compared exactly) and re-allocates the neighbour list on overflow like
-:func:`sphjax.runner.run`.  :func:`integrity` measures what every case must satisfy: no
+Every case is run by :func:`run_checked` through the host driver (:class:`sphjax.driver.Driver`),
+keeping the initial and final :class:`~sphjax.state.ParticleState` (so particle masses can
+be compared exactly).  :func:`integrity` measures what every case must satisfy: no
 non-finite value, no particle outside the domain or inside a solid, mass and particle count
 unchanged.  The case functions return raw configs; the criteria are computed from frames.
 """
@@ -14,20 +13,18 @@ import copy
 import dataclasses
 import math
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from sphjax.config import parse_config
-from sphjax.geometry.sdf import shape_sdf
+from sphjax.data import CONFIG_DIR as CONFIGS
+from sphjax.driver import Driver
+from sphjax.geometry.shapes import shape_sdf
 from sphjax.scene import Scene, build_scene, load_scene
 from sphjax.simulate import build
 from sphjax.state import Status
-
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
 A = 0.05715          # Martin & Moyce column width a, m
 G = 9.81             # |g|, m/s^2
 
@@ -64,20 +61,6 @@ def _chunk(n_frames: int, calls: int = 4) -> int:
     return max(d for d in range(1, top + 1) if n_frames % d == 0)
 
 
-def _host_frame(state, scene) -> dict:
-    pid = np.asarray(state.particle_id)
-    out = {}
-    for name in ("position", "velocity", "density"):
-        a = np.asarray(getattr(state, name))
-        b = np.empty_like(a)
-        b[pid] = a
-        out[name] = b[None]
-    out["pressure"] = np.asarray(scene.eos.pressure(jnp.asarray(out["density"])))
-    out["time"] = np.asarray(state.time)[None]
-    out["status"] = np.asarray(state.status)[None]
-    return out
-
-
 def run_checked(scene: Scene, capacity_factor: float | None = 2.0, max_reallocations: int = 5,
                 calls: int = 4) -> CheckedRun:
     """Run ``scene`` to its end in ``calls`` equal chunks of frames (one compilation).
@@ -87,43 +70,12 @@ def run_checked(scene: Scene, capacity_factor: float | None = 2.0, max_reallocat
     """
     sim = build(scene)
     params, state, nbrs = sim.init(capacity_factor=capacity_factor)
-    initial = state
-    frames = [_host_frame(state, scene)]
+    driver = Driver(sim, params, capacity_factor=capacity_factor, max_reallocations=max_reallocations)
+    out = driver.run(state, nbrs, sim.init_records(), scene.n_frames, chunk=_chunk(scene.n_frames, calls))
     keep = ("position", "velocity", "density", "pressure", "time", "status")
-    k = _chunk(scene.n_frames, calls)
-    rollout = sim.jit(sim.rollout_fn, static_argnums=3)
-    compiled, compile_time, wall, reallocations, error, done = {}, 0.0, 0.0, 0, None, 0
-    cap = capacity_factor or scene.config.neighbours.capacity_factor
-    while done < scene.n_frames:
-        key = tuple(a.shape for a in jax.tree.leaves(nbrs))
-        if key not in compiled:
-            t0 = time.perf_counter()
-            compiled[key] = rollout.lower(params, state, nbrs, k).compile()
-            compile_time += time.perf_counter() - t0
-        t0 = time.perf_counter()
-        new, new_nbrs, fr = compiled[key](params, state, nbrs)
-        jax.block_until_ready(fr)
-        wall += time.perf_counter() - t0
-        if int(new.bad_status) == Status.NEIGHBOUR_OVERFLOW:
-            if reallocations >= max_reallocations:
-                error = "neighbour list kept overflowing after re-allocation"
-                break
-            reallocations += 1
-            cap *= 1.5
-            nbrs = sim.neighbours.allocate(state.position, cap, volume=scene.volume)
-            continue
-        fr = {name: np.asarray(fr[name]) for name in keep}
-        bad = np.nonzero(fr["status"])[0]
-        if bad.size:
-            frames.append({name: v[:bad[0]] for name, v in fr.items()})
-            error = (f"unstable at step {int(new.bad_step)} (t = {int(new.bad_step) * scene.dt:.5g} s): "
-                     f"{Status.describe(int(new.bad_status))}; first bad particle {int(new.bad_particle)}")
-            break
-        frames.append(fr)
-        state, nbrs = new, new_nbrs
-        done += k
-    out = {name: np.concatenate([f[name] for f in frames]) for name in keep}
-    return CheckedRun(scene, out, initial, state, error, wall, compile_time, reallocations)
+    frames = {name: out.frames[name] for name in keep}
+    return CheckedRun(scene, frames, state, out.state, out.error, out.stats["wall_time"], out.stats["compile_time"],
+                      out.stats["reallocations"])
 
 
 # ------------------------------------------------------------------ criteria
@@ -136,7 +88,7 @@ def solid_distance(scene: Scene, position: np.ndarray, params: dict | None = Non
     for body in scene.walls:
         if body.kind == "plane":
             continue
-        p = params["solids"][body.name]
+        p = params.solids[body.name]
         d = np.minimum(d, np.asarray(jax.vmap(lambda x: shape_sdf(body.kind, x, p))(flat), float))
     return d.reshape(position.shape[:-1])
 
@@ -427,7 +379,7 @@ def gradient_growth(scene: Scene, steps_per_frame: int = 250, n_frames: int = 8)
         params, state, nbrs = sim.init(capacity_factor=capacity)
 
         def centroids(p):
-            _, nb, frames = sim.rollout_fn(p, state, nbrs, n_frames)
+            _, nb, _, frames = sim.rollout_fn(p, state, nbrs, {}, n_frames)
             cx = jnp.mean(frames["position"][:, :, 0], axis=1)
             return cx, (cx, frames["status"], nb.overflow)
 
@@ -459,7 +411,7 @@ def contact_step(scene: Scene, body: str, max_steps: int, every: int = 10, capac
     n_frames = max_steps // every
 
     def closest(p, s, n):
-        _, nb, frames = sim.rollout_fn(p, s, n, n_frames)
+        _, nb, _, frames = sim.rollout_fn(p, s, n, {}, n_frames)
         d = jax.vmap(lambda x: jnp.min(sim.walls_fn(p, x)[0][:, k_body]))(frames["position"])
         return d, nb.overflow, frames["status"]
 
@@ -497,7 +449,7 @@ def contact_gradient_growth(scene: Scene, body: str, total_steps: int = 2000, n_
     if n_c > 0:
         pre = build(dataclasses.replace(scene, steps_per_frame=n_c))
         _, state, nbrs = pre.init(capacity_factor=capacity)
-        state, nbrs, _ = pre.jit(lambda p, s, n: pre.rollout_fn(p, s, n, 1))(params, state, nbrs)
+        state, nbrs, _, _ = pre.jit(lambda p, s, n: pre.rollout_fn(p, s, n, {}, 1))(params, state, nbrs)
         if bool(nbrs.overflow):
             raise RuntimeError("contact_gradient_growth: neighbour overflow before contact; raise capacity")
     sim = build(dataclasses.replace(scene, steps_per_frame=per_frame))
@@ -505,7 +457,7 @@ def contact_gradient_growth(scene: Scene, body: str, total_steps: int = 2000, n_
         _, state, nbrs = sim.init(capacity_factor=capacity)
 
     def centroids(p):
-        _, nb, frames = sim.rollout_fn(p, state, nbrs, n_frames)
+        _, nb, _, frames = sim.rollout_fn(p, state, nbrs, {}, n_frames)
         cx = jnp.mean(frames["position"][:, :, 0], axis=1)
         return cx, (frames["status"], nb.overflow)
 

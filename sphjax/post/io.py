@@ -19,7 +19,7 @@ FIELDS = {
 
 
 def to_dataset(result) -> xr.Dataset:
-    """Frames of a :class:`sphjax.runner.Result` as a Dataset with dims (time, particle, dim)."""
+    """Frames of a :class:`sphjax.Result` as a Dataset with dims (time, particle, dim)."""
     s = result.scene
     f = result.frames
     dims = ["x", "y", "z"][: s.dim]
@@ -30,7 +30,7 @@ def to_dataset(result) -> xr.Dataset:
         data[name] = xr.Variable(d, arr, attrs={"units": units, "long_name": long})
     requested = s.config.output.fields
     if requested:
-        from sphjax.recorders import colour_frames, free_surface, surface_threshold
+        from sphjax.post.recorders import colour_frames, free_surface, surface_threshold
         colour = colour_frames(s, f)
         threshold = surface_threshold(s)
         if "colour" in requested:

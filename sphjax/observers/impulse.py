@@ -2,9 +2,8 @@
 inside the jitted step (so it is differentiable and costs no host round trips).
 
 At each step the force a fluid particle exerts on wall body b is equal and opposite to
-the wall force it feels, F_ib = -m_i a_ib (the per-body split of the ``walls`` effect's
-acceleration, plus each wall's share of the ``wall_friction`` shear when the scene has
-it); F_ib dt is accumulated
+the wall force it feels, F_ib = -m_i a_ib (each body's share of every effect's wall terms,
+the ``wall_friction`` shear included when the scene has it); F_ib dt is accumulated
 
 * per particle of contact (the normal impulse each particle dealt to each part),
 * into bins on the solid's surface, located by the contact point x_i - d_ib n_ib:
@@ -24,19 +23,22 @@ part, and the peak wall pressure per bin (the largest pressure of a particle wit
 of the wall).  Units: N s for impulses, N for forces, Pa for pressures (per metre of
 span in 2D).
 
-The record lives in ``ParticleState.records`` (bins, totals, peaks) and
-``ParticleState.contact_impulse`` (per particle, permuted with the particles); both
-are empty unless the scene lists the ``impulse`` effect, so scenes that do not record
-compile none of this.
+The record is the ``impulse`` observer's (:class:`ImpulseRecord`): the rollout carries it
+in ``records["impulse"]``, and scenes that do not list ``impulse`` compile none of it.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 
+from typing import ClassVar
+
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from sphjax.errors import ConfigError
+from sphjax.observers.base import Observation, Observer
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,30 +107,25 @@ def layout(scene) -> tuple:
     return tuple(parts)
 
 
+def check_parts(conf, names: list[str]) -> None:
+    """The walls that ``impulse.shore`` and ``impulse.parts`` (the config section ``conf``) name
+    must be among ``names``; raises ConfigError naming the key."""
+    known = ", ".join(names)
+    if OTHER in names:
+        raise ConfigError(f"impulse: a wall named {OTHER!r} clashes with the record's part of that name "
+                          "(the walls not recorded on their own); rename the solid")
+    if conf.shore is not None and conf.shore not in names:
+        raise ConfigError(f"impulse.shore: no wall named {conf.shore!r}; the walls are {known}")
+    if isinstance(conf.parts, list):
+        for k, name in enumerate(conf.parts):
+            if name not in names:
+                raise ConfigError(f"impulse.parts.{k}: no wall named {name!r}; the walls are {known}")
+
+
 def part_of_body(scene) -> np.ndarray:
     """(B,) the part index of each wall in ``scene.walls``."""
     rec = recorded_bodies(scene)
     return np.array([rec.index(k) if k in rec else len(rec) for k in range(len(scene.walls))], np.int32)
-
-
-def initial_records(scene, n_particles: int, dtype) -> tuple[dict, object]:
-    """Zeroed (records, contact_impulse) for a scene (empty if it does not record)."""
-    if not scene.has("impulse"):
-        return {}, {}
-    parts = layout(scene)
-    nb = max(p.n_bins for p in parts)
-    n_parts, dim = len(parts), scene.dim
-    z = lambda *shape: jnp.zeros(shape, dtype)
-    records = {
-        "impulse": z(n_parts, nb, dim),            # sum F dt per bin, N s
-        "normal_impulse": z(n_parts, nb),           # sum (F . -n) dt per bin, N s
-        "peak_pressure": z(n_parts, nb),            # max wall pressure per bin, Pa
-        "peak_bin_force": z(n_parts, nb),           # max normal force per bin, N
-        "total_impulse": z(n_parts, dim),           # N s
-        "peak_force": z(n_parts),                   # max |sum F| over time, N
-        "peak_force_time": z(n_parts),              # s
-    }
-    return records, z(n_particles, n_parts)
 
 
 def _bin_index(parts, contact):
@@ -144,26 +141,19 @@ def _bin_index(parts, contact):
     return jnp.stack(cols, axis=1)
 
 
-def part_accelerations(scene, recorded, particle_total, pair_part, distance, friction=None):
+def part_accelerations(scene, recorded, particle_total, pair_part, distance):
     """Per-part wall acceleration (N, P, D).
 
     Args:
-      recorded: (N, R, D) the walls' per-particle terms of each recorded wall (box-corner
+      recorded: (N, R, D) each recorded wall's share of the wall terms (box-corner
         corrections go to the body whose normal they act along).
-      particle_total: (N, D) the walls' whole per-particle term (all bodies).
-      pair_part: (N, D) the walls' pair terms (the tangential pressure continuation, which
-        has no per-body split), given to the part of each particle's nearest wall.
+      particle_total: (N, D) the wall terms of all bodies.
+      pair_part: (N, D) the wall forces with no per-body split (the tangential pressure
+        continuation), given to the part of each particle's nearest wall.
       distance: (N, B) distance to each wall.
-      friction: None, or (N, B) + (D,) the ``wall_friction`` shear of each wall body, added
-        to its part.
 
     Part ``other`` (if any) takes the per-particle term less the recorded walls' share."""
     n_parts = len(layout(scene))
-    if friction is not None:
-        rec = list(recorded_bodies(scene))
-        if rec:
-            recorded = recorded + friction[:, jnp.asarray(rec)]
-        particle_total = particle_total + jnp.sum(friction, axis=1)
     per = recorded
     if n_parts > recorded.shape[1]:
         per = jnp.concatenate([recorded, (particle_total - jnp.sum(recorded, axis=1))[:, None, :]], axis=1)
@@ -172,66 +162,106 @@ def part_accelerations(scene, recorded, particle_total, pair_part, distance, fri
     return per + nearest[..., None] * pair_part[:, None, :]
 
 
-def accumulate(scene, records, contact_impulse, part_acc, position, mass, pressure, walls, time, dt):
-    """Add one step's wall impulses.
+class ImpulseRecord(Observer):
+    """The ``impulse`` observer: the loads the fluid puts on each wall part, integrated over
+    the run (module docstring).
 
-    Args:
-      records, contact_impulse: the running record (see :func:`initial_records`).
-      part_acc: (N, P, D) acceleration of each particle due to each part
-        (:func:`part_accelerations`), m/s^2.
-      position (N, D), mass (N,), pressure (N,): the state the forces were evaluated at.
-      walls: (distance (N, B), normal (N, B, D)) at that state.
-      time: the time of that state, s.  dt: step, s.
-
-    Returns:
-      (records, contact_impulse) updated.  Part ``other``'s normal force is taken along
-    the normal of its nearest wall (exact away from the corners where two of its walls meet)
-    and it has one bin, its sum.
+    Running record (``init``), per part P and bin (padded to the most bins of a part):
+    ``impulse`` (P, bins, D) and ``normal_impulse`` (P, bins), N s; ``peak_pressure``
+    (P, bins), Pa; ``peak_bin_force`` (P, bins), N; ``total_impulse`` (P, D), N s;
+    ``peak_force`` (P,), N, and ``peak_force_time`` (P,), s; ``contact_impulse`` (N, P), the
+    normal impulse each particle dealt to each part, N s, in original particle order.
     """
-    parts = layout(scene)
-    rec, other = list(recorded_bodies(scene)), list(other_bodies(scene))
-    d, n = walls
-    n_rec, dim = len(rec), scene.dim
-    nb = records["impulse"].shape[1]
-    d_p, n_p = d[:, rec], n[:, rec]                              # (N, R), (N, R, D)
-    if other:
-        d_o = d[:, other]
-        k = jnp.argmin(d_o, axis=1)
-        n_o = jnp.take_along_axis(n[:, other], k[:, None, None], axis=1)
-        d_p = jnp.concatenate([d_p, jnp.min(d_o, axis=1)[:, None]], axis=1)
-        n_p = jnp.concatenate([n_p, n_o], axis=1)
-    force = -mass[:, None, None] * part_acc                      # (N, P, D) on the part
-    normal = -jnp.sum(force * n_p, axis=-1)                      # (N, P), > 0 pushing into it
-    near = d_p < scene.smoothing_length
-    wall_p = jnp.where(near, pressure[:, None], 0.0)             # (N, P)
-    bin_force = jnp.zeros((0, nb, dim), force.dtype)
-    bin_normal = bin_p = jnp.zeros((0, nb), force.dtype)
-    if n_rec:
-        contact = position[:, None, :] - d_p[:, :n_rec, None] * n_p[:, :n_rec]
-        seg = (_bin_index(parts[:n_rec], contact) + nb * jnp.arange(n_rec)[None, :]).reshape(-1)
-        # force and normal force binned in one scatter (each scatter is a serial loop on CPU)
-        packed = jnp.concatenate([force[:, :n_rec], normal[:, :n_rec, None]], axis=-1).reshape(-1, dim + 1)
-        binned = jax.ops.segment_sum(packed, seg, n_rec * nb).reshape(n_rec, nb, dim + 1)
-        bin_force, bin_normal = binned[..., :dim], binned[..., dim]
-        bin_p = jax.ops.segment_max(wall_p[:, :n_rec].reshape(-1), seg, n_rec * nb).reshape(n_rec, nb)
-    if other:
-        first = lambda v: jnp.pad(v[None, None], ((0, 0), (0, nb - 1)) + ((0, 0),) * v.ndim)   # the one bin
-        bin_force = jnp.concatenate([bin_force, first(jnp.sum(force[:, -1], axis=0))])
-        bin_normal = jnp.concatenate([bin_normal, first(jnp.sum(normal[:, -1]))])
-        bin_p = jnp.concatenate([bin_p, first(jnp.max(wall_p[:, -1]))])
-    part_force = jnp.sum(force, axis=0)                         # (P, D)
-    mag = jnp.sqrt(jnp.sum(part_force**2, axis=-1))
-    new_peak = mag > records["peak_force"]
-    out = {
-        "impulse": records["impulse"] + dt * bin_force,
-        "normal_impulse": records["normal_impulse"] + dt * bin_normal,
-        "peak_pressure": jnp.maximum(records["peak_pressure"], bin_p),
-        "peak_bin_force": jnp.maximum(records["peak_bin_force"], bin_normal),
-        "total_impulse": records["total_impulse"] + dt * part_force,
-        "peak_force": jnp.where(new_peak, mag, records["peak_force"]),
-        "peak_force_time": jnp.where(new_peak, time, records["peak_force_time"]),
-    }
-    return out, contact_impulse + dt * normal
+
+    name: ClassVar[str] = "impulse"
+    section: ClassVar[str] = "impulse"
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.parts = layout(scene)
+        self.recorded = recorded_bodies(scene)
+        self.others = other_bodies(scene)
+
+    def init(self, n_particles: int, dtype):
+        nb = max(p.n_bins for p in self.parts)
+        n_parts, dim = len(self.parts), self.scene.dim
+        z = lambda *shape: jnp.zeros(shape, dtype)
+        return {
+            "impulse": z(n_parts, nb, dim),            # sum F dt per bin, N s
+            "normal_impulse": z(n_parts, nb),           # sum (F . -n) dt per bin, N s
+            "peak_pressure": z(n_parts, nb),            # max wall pressure per bin, Pa
+            "peak_bin_force": z(n_parts, nb),           # max normal force per bin, N
+            "total_impulse": z(n_parts, dim),           # N s
+            "peak_force": z(n_parts),                   # max |sum F| over time, N
+            "peak_force_time": z(n_parts),              # s
+            "contact_impulse": z(n_particles, n_parts),  # per particle (original order), N s
+        }
+
+    def observe(self, obs: Observation):
+        """This step's loads: per-bin force (P, bins, D) and normal force (P, bins) in N,
+        per-bin largest wall pressure (P, bins) in Pa, each part's force (P, D) in N and
+        each particle's normal force on each part (N, P) in N.  Part ``other``'s normal
+        force is taken along the normal of its nearest wall (exact away from the corners
+        where two of its walls meet) and it has one bin, its sum."""
+        scene, parts = self.scene, self.parts
+        rec, other = list(self.recorded), list(self.others)
+        aux = obs.rates
+        d, n = aux.walls
+        part_acc = part_accelerations(scene, aux.wall_body_acceleration(rec), aux.wall_acceleration,
+                                      aux.wall_unsplit_acceleration, d)
+        n_rec, dim = len(rec), scene.dim
+        nb = max(p.n_bins for p in parts)
+        d_p, n_p = d[:, rec], n[:, rec]                              # (N, R), (N, R, D)
+        if other:
+            d_o = d[:, other]
+            k = jnp.argmin(d_o, axis=1)
+            n_o = jnp.take_along_axis(n[:, other], k[:, None, None], axis=1)
+            d_p = jnp.concatenate([d_p, jnp.min(d_o, axis=1)[:, None]], axis=1)
+            n_p = jnp.concatenate([n_p, n_o], axis=1)
+        force = -obs.mass[:, None, None] * part_acc                  # (N, P, D) on the part
+        normal = -jnp.sum(force * n_p, axis=-1)                      # (N, P), > 0 pushing into it
+        near = d_p < scene.smoothing_length
+        wall_p = jnp.where(near, obs.pressure[:, None], 0.0)         # (N, P)
+        bin_force = jnp.zeros((0, nb, dim), force.dtype)
+        bin_normal = bin_p = jnp.zeros((0, nb), force.dtype)
+        if n_rec:
+            contact = obs.position[:, None, :] - d_p[:, :n_rec, None] * n_p[:, :n_rec]
+            seg = (_bin_index(parts[:n_rec], contact) + nb * jnp.arange(n_rec)[None, :]).reshape(-1)
+            # force and normal force binned in one scatter (each scatter is a serial loop on CPU)
+            packed = jnp.concatenate([force[:, :n_rec], normal[:, :n_rec, None]], axis=-1).reshape(-1, dim + 1)
+            binned = jax.ops.segment_sum(packed, seg, n_rec * nb).reshape(n_rec, nb, dim + 1)
+            bin_force, bin_normal = binned[..., :dim], binned[..., dim]
+            bin_p = jax.ops.segment_max(wall_p[:, :n_rec].reshape(-1), seg, n_rec * nb).reshape(n_rec, nb)
+        if other:
+            first = lambda v: jnp.pad(v[None, None], ((0, 0), (0, nb - 1)) + ((0, 0),) * v.ndim)   # the one bin
+            bin_force = jnp.concatenate([bin_force, first(jnp.sum(force[:, -1], axis=0))])
+            bin_normal = jnp.concatenate([bin_normal, first(jnp.sum(normal[:, -1]))])
+            bin_p = jnp.concatenate([bin_p, first(jnp.max(wall_p[:, -1]))])
+        return {"bin_force": bin_force, "bin_normal": bin_normal, "bin_pressure": bin_p,
+                "part_force": jnp.sum(force, axis=0), "contact": normal}
+
+    def accumulate(self, running, step, obs: Observation):
+        dt = obs.dt
+        part_force = step["part_force"]
+        mag = jnp.sqrt(jnp.sum(part_force**2, axis=-1))
+        new_peak = mag > running["peak_force"]
+        return {
+            "impulse": running["impulse"] + dt * step["bin_force"],
+            "normal_impulse": running["normal_impulse"] + dt * step["bin_normal"],
+            "peak_pressure": jnp.maximum(running["peak_pressure"], step["bin_pressure"]),
+            "peak_bin_force": jnp.maximum(running["peak_bin_force"], step["bin_normal"]),
+            "total_impulse": running["total_impulse"] + dt * part_force,
+            "peak_force": jnp.where(new_peak, mag, running["peak_force"]),
+            "peak_force_time": jnp.where(new_peak, obs.time, running["peak_force_time"]),
+            "contact_impulse": running["contact_impulse"].at[obs.particle_id].add(
+                dt * step["contact"], unique_indices=True),
+        }
+
+    def to_dataset(self, records):
+        return to_dataset(self.scene, records)
+
+    def summary(self, records) -> str:
+        return summary(self.scene, records)
 
 
 # ------------------------------------------------------------------ losses (differentiable)
@@ -298,12 +328,14 @@ def shore_impulse(scene, records, kind: str = "total", part: str | None = None):
 
 
 # ------------------------------------------------------------------ output
-def to_dataset(scene, records, contact_impulse=None, particle_id=None):
-    """The record as an xarray Dataset (coordinates in m), for ``impulse.nc``.
+def to_dataset(scene, records):
+    """The record (:meth:`ImpulseRecord.init`'s keys, numpy or jax arrays) as an xarray
+    Dataset (coordinates in m), for ``impulse.nc``.
 
     Per part ``<p>``: ``<p>_impulse(<p>_u[, <p>_v], dim)``, ``<p>_normal_impulse``,
-    ``<p>_peak_pressure``, ``<p>_peak_force_bin``; and over parts: ``total_impulse(part, dim)``,
-    ``peak_force(part)``, ``peak_force_time(part)``; ``contact_impulse(particle, part)`` if given.
+    ``<p>_peak_pressure``, ``<p>_peak_bin_force``; and over parts: ``total_impulse(part, dim)``,
+    ``peak_force(part)``, ``peak_force_time(part)``; ``contact_impulse(particle, part)`` if
+    the record holds it.
     """
     import xarray as xr
 
@@ -327,12 +359,8 @@ def to_dataset(scene, records, contact_impulse=None, particle_id=None):
     ds["total_impulse"] = xr.Variable(("part", "dim"), rec["total_impulse"], {"units": "N s"})
     ds["peak_force"] = xr.Variable(("part",), rec["peak_force"], {"units": "N", "long_name": "peak |total force|"})
     ds["peak_force_time"] = xr.Variable(("part",), rec["peak_force_time"], {"units": "s"})
-    if contact_impulse is not None:
-        ci = np.asarray(contact_impulse)
-        if particle_id is not None:
-            out = np.zeros_like(ci)
-            out[np.asarray(particle_id)] = ci
-            ci = out
+    if "contact_impulse" in rec:
+        ci = rec["contact_impulse"]
         ds["contact_impulse"] = xr.Variable(("particle", "part"), ci,
                                             {"units": "N s", "long_name": "normal impulse dealt by each particle"})
     # the shore's arc length along its bins (2D coasts: s(x) of the profile)

@@ -1,0 +1,128 @@
+"""The physical case of a scene: the domain, the water and how it starts, the solids and the
+coast, the material, gravity and the wave maker.  (How it is discretised and solved is in
+:mod:`sphjax.config.numerics`.)"""
+from __future__ import annotations
+
+from typing import Annotated, Literal, Optional, Union
+
+from pydantic import Field, model_validator
+
+from sphjax.config.base import Model, Vec
+from sphjax.geometry.shapes import (Box, Capsule, CrestProfile, Cylinder, Halfspace, Mound, RoundedBox, Sphere,
+                                    Water)
+
+SolidShape = Annotated[Union[Box, RoundedBox, Sphere, Halfspace, Capsule, Cylinder, Mound, CrestProfile],
+                       Field(discriminator="type")]
+FluidRegion = Annotated[Union[Box, RoundedBox, Sphere, Halfspace, Capsule, Cylinder, Water],
+                        Field(discriminator="type")]
+
+#: the ``type`` tags of the shape unions, left out of error paths
+SHAPE_TAGS = {"box", "rounded_box", "sphere", "halfspace", "capsule", "cylinder", "mound", "crest_profile", "water"}
+
+
+class Domain(Model):
+    """Simulation box [lower, upper] in m; non-periodic axes get walls when the
+    scene lists the ``walls`` effect."""
+    lower: Vec
+    upper: Vec
+    periodic: Union[bool, list[bool]] = False
+
+    @model_validator(mode="after")
+    def _order(self):
+        if len(self.lower) != len(self.upper) or any(a >= b for a, b in zip(self.lower, self.upper)):
+            raise ValueError("domain needs lower < upper in every coordinate, with equal lengths")
+        return self
+
+
+class InitialFlow(Model):
+    """Initial velocity/pressure: ``rest`` (uniform velocity, zero pressure),
+    ``hydrostatic`` (pressure from gravity below the block's top, or below the water
+    level), ``taylor_green`` (2D vortex of amplitude ``speed`` on a periodic square of
+    side ``length``) or ``solitary_wave`` (a water region with a solitary wave of
+    ``height`` H whose crest is at x = ``crest``, travelling along +x (``direction: 1``)
+    or -x over still water of ``depth`` d, default the level above the domain floor)."""
+    type: Literal["rest", "hydrostatic", "taylor_green", "solitary_wave"] = "hydrostatic"
+    velocity: Optional[Vec] = None
+    speed: float = Field(1.0, gt=0)
+    length: float = Field(1.0, gt=0)
+    height: Optional[float] = Field(None, gt=0)
+    crest: Optional[float] = None
+    depth: Optional[float] = Field(None, gt=0)
+    direction: Literal[1, -1] = 1
+
+    @model_validator(mode="after")
+    def _solitary(self):
+        if self.type == "solitary_wave" and (self.height is None or self.crest is None):
+            raise ValueError("a solitary_wave needs height and crest")
+        return self
+
+
+class FluidBlock(Model):
+    """A block of fluid: its ``region``, the ``lattice`` it is filled on and how it starts."""
+    region: FluidRegion
+    lattice: Literal["square", "hex", "cubic", "hcp"] = "square"
+    initial: InitialFlow = InitialFlow()
+
+
+class Solid(Model):
+    """A named solid structure; its numeric shape parameters are differentiable."""
+    name: str
+    shape: SolidShape
+
+
+class Coast(Model):
+    """A coastline solid from exactly one of a triangle ``mesh`` (STL/OBJ/PLY/GLB, 3D),
+    an elevation ``raster`` (netCDF; in 2D take the cross-shore ``slice_y``), or a
+    cross-shore ``profile`` CSV of (x, z) (2D).  The model is scaled by ``scale``,
+    moved to the origin, then shifted by ``offset``; its SDF is sampled on a grid of
+    spacing ``sdf_spacing`` (default: the particle spacing)."""
+    name: str = "coast"
+    mesh: Optional[str] = None
+    raster: Optional[str] = None
+    profile: Optional[str] = None
+    variable: Optional[str] = None
+    slice_y: Optional[float] = None
+    scale: Union[float, list[float]] = 1.0
+    offset: Optional[Vec] = None
+    repair: bool = False
+    sdf_spacing: Optional[float] = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        given = [k for k in ("mesh", "raster", "profile") if getattr(self, k)]
+        if len(given) != 1:
+            raise ValueError("give exactly one of mesh, raster or profile")
+        return self
+
+
+class Material(Model):
+    """The fluid: ``rest_density`` rho0 (kg/m^3) and kinematic ``viscosity`` nu (m^2/s, used
+    by the ``viscosity.laminar`` effect)."""
+    rest_density: float = Field(1000.0, gt=0)
+    viscosity: float = Field(0.0, ge=0, description="kinematic viscosity nu, m^2/s (laminar)")
+
+
+class Wavemaker(Model):
+    """Piston wavemaker for the ``wavemaker.piston`` effect: a vertical wall that replaces the
+    domain's lower x face and moves along +x.  ``type: goring`` follows Goring's (1978)
+    solitary-wave motion for a wave of ``height`` H on ``depth`` d (default: the water depth
+    of the first water region), phase offset ``x0`` (m, default arccosh(10)/k: the paddle
+    starts at 1 % of H); ``type: series`` follows the (t, x) rows of the CSV ``file``
+    (linear in between, at rest before the first and after the last row).  The displacement
+    is added to the rest ``position`` (m, default the domain's lower x bound)."""
+    type: Literal["goring", "series"] = "goring"
+    height: Optional[float] = Field(None, gt=0)
+    depth: Optional[float] = Field(None, gt=0)
+    x0: Optional[float] = Field(None, gt=0)
+    file: Optional[str] = None
+    position: Optional[float] = None
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.type == "goring" and self.height is None:
+            raise ValueError("a goring wavemaker needs the wave height")
+        if self.type == "series" and not self.file:
+            raise ValueError("a series wavemaker needs a file of (t, x) rows")
+        if self.type == "goring" and self.file:
+            raise ValueError("file is for type: series (a goring paddle computes its own motion)")
+        return self

@@ -1,0 +1,141 @@
+"""The config sections of the effects and observers, and the rules of the effect list.
+
+Each effect of :mod:`sphjax.effects` (and each observer of :mod:`sphjax.observers`) is built
+from its own section here (the effect's ``section`` attribute names it), so adding an
+effect adds its name to :data:`EFFECT_NAMES`, its section class and its field in
+:class:`EffectSections`, and nothing else in the config.
+"""
+from __future__ import annotations
+
+from typing import Literal, Optional, Union
+
+from pydantic import Field, model_validator
+
+from sphjax.config.base import Model
+
+#: every name the ``effects`` list accepts (effects and observers)
+EFFECT_NAMES = ("gravity", "pressure", "viscosity.artificial", "viscosity.laminar",
+                "density_diffusion.molteni", "density_diffusion.fourtakas", "walls",
+                "damping", "shifting", "impulse", "wavemaker.piston", "wall_friction")
+
+#: effect -> the effect it acts through
+REQUIRES = {
+    "impulse": ("walls", "the impulse record needs the walls effect (it records the wall forces)"),
+    "wall_friction": ("walls", "the wall_friction effect needs the walls effect (it acts at the walls)"),
+    "wavemaker.piston": ("walls", "the wavemaker.piston effect is a moving wall and needs the walls effect"),
+}
+
+#: groups of which at most one may be listed
+EXCLUSIVE = ((("viscosity.artificial", "viscosity.laminar"), "choose one of viscosity.artificial and viscosity.laminar"),
+             (("density_diffusion.molteni", "density_diffusion.fourtakas"), "choose one density_diffusion variant"))
+
+
+def check_effects(names: list[str]) -> list[str]:
+    """Validate the ``effects`` list; raises ValueError naming the problem."""
+    for i, e in enumerate(names):
+        if e not in EFFECT_NAMES:
+            raise ValueError(f"unknown effect {e!r} (item {i}); known effects: {', '.join(EFFECT_NAMES)}")
+    if len(set(names)) != len(names):
+        raise ValueError("an effect is listed twice")
+    for group, message in EXCLUSIVE:
+        if sum(g in names for g in group) > 1:
+            raise ValueError(message)
+    for name, (needed, message) in REQUIRES.items():
+        if name in names and needed not in names:
+            raise ValueError(message)
+    return names
+
+
+class ArtificialViscosity(Model):
+    """Monaghan's artificial viscosity: ``alpha`` the linear coefficient, ``beta`` the
+    quadratic one (impacts; see :class:`sphjax.effects.viscosity.ArtificialViscosity`)."""
+    alpha: float = Field(0.02, ge=0)
+    beta: float = Field(0.0, ge=0)
+
+
+class DensityDiffusion(Model):
+    """delta-SPH density diffusion coefficient ``delta``."""
+    delta: float = Field(0.1, ge=0, le=1)
+
+
+class Damping(Model):
+    """Sponge layer for the ``damping`` effect: strength rises from 0 at ``start`` to
+    ``rate`` (1/s) at ``end`` along ``axis`` (``end`` may be below ``start``)."""
+    axis: int = Field(0, ge=0, le=2)
+    start: float = 0.0
+    end: float = 1.0
+    rate: float = Field(10.0, gt=0)
+
+    @model_validator(mode="after")
+    def _extent(self):
+        if self.start == self.end:
+            raise ValueError("damping zone needs start != end")
+        return self
+
+
+class Walls(Model):
+    """The walls' boundary conditions.  ``no_slip``: the viscous term's ghosts mirror the
+    whole velocity (default free slip: the normal part).  ``stagnation_continuity``: with
+    continuity density, the continuity term's ghosts carry the fluid's velocity field
+    extrapolated with a limited wall-normal strain rate where a particle approaches a wall
+    in a stagnation flow (:func:`sphjax.effects.density.stagnation_rate`); it removes a
+    first-layer pressure excess in impacts (the Buchner particle probe's plateau 0.75 ->
+    0.52-0.55 for 0.54) that the wall load, and so the impulse record, does not have, and
+    costs one more pair sum (docs/walls.md).  ``body_axis``: the layout of the wall terms."""
+    no_slip: bool = False
+    stagnation_continuity: bool = False
+    body_axis: Optional[bool] = Field(None, description=(
+        "hold the per-body wall terms as (B, N) arrays instead of one (N,) array per body: the "
+        "same maths (float64 rollouts and gradients agree to 1e-12), reverse mode faster and the "
+        "forward step slower (docs/walls.md).  None: off, except in design studies with a "
+        "pathwise gradient"))
+
+
+class WallFriction(Model):
+    """The ``wall_friction`` effect's law of the wall (:mod:`sphjax.effects.friction`):
+    ``kinematic_viscosity`` nu in m^2/s (water at 20 C: 1.0e-6) and the Nikuradse sand
+    roughness ``roughness`` k_s in m (0: a smooth wall)."""
+    kinematic_viscosity: float = Field(1.0e-6, gt=0)
+    roughness: float = Field(0.0, ge=0)
+
+
+class Shifting(Model):
+    """Particle shifting for the ``shifting`` effect (Sun et al. 2017): displacement per step
+    -coefficient h U dt sum_j V_j [1 + anti_clumping (W_ij/W(dx))^4] grad W_ij, capped at
+    max_step lattice spacings."""
+    coefficient: float = Field(4.0, ge=0, le=20.0)
+    anti_clumping: float = Field(0.2, ge=0, le=1.0)
+    max_step: float = Field(0.05, gt=0, le=0.5)
+
+
+class Protected(Model):
+    """A plan-view box (x[, y] bounds, m) marking the protected stretch of the shore."""
+    lower: list[float]
+    upper: list[float]
+
+
+class Impulse(Model):
+    """Shore-impulse record of the ``impulse`` observer (see :mod:`sphjax.observers.impulse`):
+    ``bin_size`` (m, default 4 dx) of the surface bins, ``shore`` the name of the
+    protected part (default: the coast), ``protected`` an optional plan-view stretch,
+    ``parts`` the walls recorded on their own (binned, with their own totals and peaks):
+    by default the coast, every solid and the wavemaker, plus the shore; a list of wall
+    names (the shore is always added), or ``all`` for every wall including each face of
+    the domain box.  The walls not recorded on their own are recorded together as one
+    part named ``other`` (its total impulse and peaks, no bins), so the record still
+    balances the fluid's momentum."""
+    bin_size: Optional[float] = Field(None, gt=0)
+    shore: Optional[str] = None
+    protected: Optional[Protected] = None
+    parts: Union[Literal["all"], list[str], None] = None
+
+
+class EffectSections(Model):
+    """The sections of the effects and observers (each optional, with defaults)."""
+    artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
+    density_diffusion: DensityDiffusion = DensityDiffusion()
+    walls: Walls = Walls()
+    wall_friction: WallFriction = WallFriction()
+    shifting: Shifting = Shifting()
+    damping: Damping = Damping()
+    impulse: Impulse = Impulse()

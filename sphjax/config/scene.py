@@ -1,0 +1,114 @@
+"""The scene config: the physical case, its numerics and the effects' sections in one
+frozen object, checked for consistency (lengths against ``dim``, effects against sections)."""
+from __future__ import annotations
+
+from typing import Literal, Optional
+
+from pydantic import Field, field_validator, model_validator
+
+from sphjax.config.base import Model, Vec, check_len
+from sphjax.config.case import Coast, Domain, FluidBlock, Material, Solid, Wavemaker
+from sphjax.config.effects import (ArtificialViscosity, Damping, DensityDiffusion, Impulse, Shifting, WallFriction,
+                                   Walls, check_effects)
+from sphjax.config.numerics import DensityConfig, EOSConfig, Kernels, Neighbours, Particles, Solver
+from sphjax.config.output import Output
+
+
+class SceneConfig(Model):
+    """A whole scene.  The physical case: ``domain`` (or a ``coast`` it is derived from),
+    ``fluid`` blocks, ``solids``, ``material``, ``gravity``, ``wavemaker``.  The numerics:
+    ``particles``, ``eos``, ``kernels``, ``density``, ``neighbours``, ``solver``.  The physics
+    compiled into the step: ``effects`` and their sections.  Where it goes: ``output``."""
+    name: str
+    dim: Literal[2, 3]
+    dtype: Literal["float32", "float64"] = "float32"
+    domain: Optional[Domain] = None
+    coast: Optional[Coast] = None
+    fluid: list[FluidBlock] = Field(min_length=1)
+    solids: list[Solid] = []
+    particles: Particles
+    material: Material = Material()
+    eos: EOSConfig = EOSConfig()
+    kernels: Kernels = Kernels()
+    density: DensityConfig = DensityConfig()
+    effects: list[str] = Field(min_length=1)
+    gravity: Optional[Vec] = None
+    artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
+    density_diffusion: DensityDiffusion = DensityDiffusion()
+    walls: Walls = Walls()
+    wall_friction: WallFriction = WallFriction()
+    shifting: Shifting = Shifting()
+    damping: Damping = Damping()
+    impulse: Impulse = Impulse()
+    wavemaker: Optional[Wavemaker] = None
+    neighbours: Neighbours = Neighbours()
+    solver: Solver
+    output: Output = Output()
+
+    @field_validator("effects")
+    @classmethod
+    def _known_effects(cls, v):
+        return check_effects(v)
+
+    @model_validator(mode="after")
+    def _consistency(self):
+        d = self.dim
+        if self.domain is None and self.coast is None:
+            raise ValueError("domain: required key is missing (it may only be left out when a coast is given)")
+        if self.domain is not None:
+            check_len("domain.lower", self.domain.lower, d)
+            check_len("domain.upper", self.domain.upper, d)
+            if isinstance(self.domain.periodic, list):
+                check_len("domain.periodic", self.domain.periodic, d)
+        if self.coast is not None:
+            if self.coast.mesh and d != 3:
+                raise ValueError("coast.mesh: a mesh coast needs dim 3 (use a profile or a raster slice in 2D)")
+            if self.coast.profile and d != 2:
+                raise ValueError("coast.profile: a cross-shore profile is a 2D coast")
+            if self.coast.raster and d == 2 and self.coast.slice_y is None:
+                raise ValueError("coast.slice_y: a 2D run from a raster needs the cross-shore slice y")
+            if self.coast.offset is not None:
+                check_len("coast.offset", self.coast.offset, d)
+        if self.gravity is not None:
+            check_len("gravity", self.gravity, d)
+        for i, b in enumerate(self.fluid):
+            for k, vec in b.region.vectors().items():
+                check_len(f"fluid.{i}.region.{k}", vec, d)
+            if b.initial.velocity is not None:
+                check_len(f"fluid.{i}.initial.velocity", b.initial.velocity, d)
+            if b.initial.type == "solitary_wave" and b.region.type != "water":
+                raise ValueError(f"fluid.{i}.initial: a solitary_wave needs a region of type water")
+            if d == 2 and b.lattice == "hcp":
+                raise ValueError(f"fluid.{i}.lattice: 'hcp' is a 3D lattice; use 'hex' or 'square' in 2D")
+            if d == 3 and b.lattice == "hex":
+                raise ValueError(f"fluid.{i}.lattice: 'hex' is a 2D lattice; use 'hcp' or 'cubic' in 3D")
+        for i, s in enumerate(self.solids):
+            for k, vec in s.shape.vectors().items():
+                check_len(f"solids.{i}.shape.{k}", vec, d)
+            for k, vec in s.shape.plan_vectors().items():
+                check_len(f"solids.{i}.shape.{k}", vec, d - 1)
+        from sphjax.kernels import KERNELS
+        for q in ("default", "density", "pressure", "viscosity"):
+            name = getattr(self.kernels, q)
+            if name is not None and name not in KERNELS:
+                raise ValueError(f"kernels.{q}: unknown kernel {name!r}; choose one of {sorted(KERNELS)}")
+            if name is not None and q != "viscosity" and KERNELS[name].laplacian_only:
+                raise ValueError(f"kernels.{q}: the {name!r} kernel is defined only through its Laplacian; "
+                                 "use it for kernels.viscosity")
+        if "viscosity.laminar" in self.effects and self.material.viscosity <= 0:
+            raise ValueError("material.viscosity must be > 0 for the viscosity.laminar effect")
+        if "damping" in self.effects and self.damping.axis >= d:
+            raise ValueError(f"damping.axis = {self.damping.axis} but dim is {d}")
+        if "wavemaker.piston" in self.effects:
+            if self.wavemaker is None:
+                raise ValueError("wavemaker: the wavemaker.piston effect needs a wavemaker section")
+            if self.domain is None or self.periodic[0]:
+                raise ValueError("wavemaker: the piston replaces the domain's lower x wall, so x must not be periodic")
+        if "gravity" in self.effects and self.gravity is None:
+            raise ValueError("gravity: the gravity effect needs a gravity vector")
+        return self
+
+    @property
+    def periodic(self) -> tuple[bool, ...]:
+        p = self.domain.periodic if self.domain is not None else False
+        return tuple([p] * self.dim) if isinstance(p, bool) else tuple(p)

@@ -1,0 +1,70 @@
+"""Where the walls are: each wall body's distance and normal at every particle (from the
+domain box's planes, the moving piston, and the SDFs of solids and coasts), the walls'
+velocities, and the box corners where two perpendicular planes meet."""
+from __future__ import annotations
+
+import itertools
+
+import jax
+import jax.numpy as jnp
+
+from sphjax.geometry.sdf import safe_norm
+from sphjax.geometry.shapes import shape_sdf
+
+
+def wall_geometry(scene, params, position):
+    """Distance (N, B) in m and unit normal into the fluid (N, B, D) of every wall body
+    (``scene.walls``) at ``position`` (N, D), for ``params`` (:class:`sphjax.params.Params`)."""
+    ds, ns = [], []
+    dim = scene.dim
+    for body in scene.walls:
+        if body.kind == "plane":
+            x = position[:, body.axis]
+            d = (x - body.value) if body.side < 0 else (body.value - x)
+            nrm = jnp.zeros((dim,), position.dtype).at[body.axis].set(-float(body.side))
+            ds.append(d)
+            ns.append(jnp.broadcast_to(nrm, position.shape))
+        elif body.kind == "piston":
+            # the moving paddle x[axis] = X(t), fluid on the side of larger x
+            d = position[:, body.axis] - piston_state(params, body.name)["position"].astype(position.dtype)
+            nrm = jnp.zeros((dim,), position.dtype).at[body.axis].set(1.0)
+            ds.append(d)
+            ns.append(jnp.broadcast_to(nrm, position.shape))
+        else:
+            p = params.solids[body.name]
+            f = lambda x, kind=body.kind, p=p: shape_sdf(kind, x, p)
+            d, g = jax.vmap(jax.value_and_grad(f))(position)
+            ds.append(d)
+            ns.append(g / safe_norm(g)[:, None])
+    if not ds:
+        n = position.shape[0]
+        return jnp.zeros((n, 0), position.dtype), jnp.zeros((n, 0, dim), position.dtype)
+    return jnp.stack(ds, axis=1), jnp.stack(ns, axis=1)
+
+
+def piston_state(params, name: str = "wavemaker"):
+    """The moving wall ``name``'s {"position", "velocity"} at the time of evaluation."""
+    if name not in params.moving:
+        raise ValueError(f"the moving wall {name!r} needs its state at the current time in params.moving "
+                         "(use Simulation.at_time(params, time))")
+    return params.moving[name]
+
+
+def wall_velocity(scene, params, dtype):
+    """Velocity of every wall body (B, D) in m/s, or None when all walls are at rest (the
+    moving one is the ``piston`` of the wavemaker, along its axis)."""
+    moving = [k for k, b in enumerate(scene.walls) if b.kind == "piston"]
+    if not moving:
+        return None
+    u = jnp.zeros((len(scene.walls), scene.dim), dtype)
+    for k in moving:
+        body = scene.walls[k]
+        u = u.at[k, body.axis].set(piston_state(params, body.name)["velocity"].astype(dtype))
+    return u
+
+
+def corner_pairs(scene) -> tuple:
+    """Index pairs (b1, b2) of domain-box planes (the piston counts as the lower x face) on
+    different axes (perpendicular walls): the box corners (edges in 3D)."""
+    planes = [(k, b.axis) for k, b in enumerate(scene.walls) if b.kind in ("plane", "piston")]
+    return tuple((a, b) for (a, ax_a), (b, ax_b) in itertools.combinations(planes, 2) if ax_a != ax_b)

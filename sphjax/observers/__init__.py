@@ -1,0 +1,15 @@
+"""What a run records while it runs, through its own hook (:mod:`.base`): the shore-impulse
+record (:mod:`.impulse`)."""
+from sphjax.observers.base import Observation, Observer
+from sphjax.observers.impulse import ImpulseRecord
+
+#: name -> observer class (each built from its config section by ``from_scene``)
+OBSERVERS: dict[str, type[Observer]] = {cls.name: cls for cls in (ImpulseRecord,)}
+
+
+def observers_for(scene) -> list[Observer]:
+    """The observers a scene lists (in its ``effects`` list), in order."""
+    return [OBSERVERS[name].from_scene(scene) for name in scene.effects if name in OBSERVERS]
+
+
+__all__ = ["OBSERVERS", "ImpulseRecord", "Observation", "Observer", "observers_for"]
