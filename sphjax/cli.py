@@ -192,11 +192,15 @@ def cmd_bench(args) -> int:
 
 def cmd_list(args) -> int:
     """Print the bundled scenes and design studies, a line each."""
-    from sphjax.data import bundled_configs, describe
+    from sphjax.data import CONFIG_DIR, bundled_configs, describe, is_study
     configs = bundled_configs()
     width = max(len(n) for n in configs)
-    for name, path in configs.items():
-        print(f"{name:<{width}}  {describe(path)}")
+    for title, want in (("scenes (sphjax run NAME)", False), ("design studies (sphjax optimize NAME)", True)):
+        print(title)
+        for name, path in configs.items():
+            if is_study(path) == want:
+                print(f"  {name:<{width}}  {describe(path)}")
+    print(f"(the files are in {CONFIG_DIR})")
     return 0
 
 

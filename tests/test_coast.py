@@ -75,7 +75,8 @@ def test_plot_snapshot_and_animation_of_a_coast_run(tmp_path, capsys):
 
 
 def test_geometry_paths_resolve_next_to_the_config_first(tmp_path, monkeypatch):
-    from sphjax.config import DATA_DIR, load_config, resolve_data_path
+    from sphjax.config import load_config, resolve_data_path
+    from sphjax.data import DATA_DIR
     (tmp_path / "cfg").mkdir()
     (tmp_path / "cfg" / "beach.csv").write_text("x,z\n0,0\n1,0\n5,0.2\n")     # next to the config
     (tmp_path / "beach.csv").write_text("x,z\n0,0\n2,0\n3,0.2\n")             # a decoy in the cwd
@@ -94,7 +95,7 @@ def test_geometry_paths_resolve_next_to_the_config_first(tmp_path, monkeypatch):
 
 def test_bundled_coasts_load_from_any_folder(tmp_path, monkeypatch):
     from sphjax.geometry.mesh import load_mesh
-    from sphjax.config import DATA_DIR
+    from sphjax.data import DATA_DIR
     monkeypatch.chdir(tmp_path)
     mesh = load_mesh(DATA_DIR / "bay_coast.stl")
     assert mesh.is_watertight

@@ -1,6 +1,7 @@
 """Bad input: one clear error naming the key, file or value; non-zero exit; no output left."""
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import yaml
@@ -91,3 +92,29 @@ def test_console_script_exit_code(tmp_path):
     assert proc.returncode == 2
     assert "unknown effect 'magic'" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_the_config_reference_is_generated_from_the_current_models():
+    """docs/config.md is ``python -m sphjax.config.reference`` of the code as it is."""
+    from sphjax.config.reference import render
+    doc = Path(__file__).resolve().parents[1] / "docs" / "config.md"
+    assert doc.read_text() == render(), "regenerate it: python -m sphjax.config.reference > docs/config.md"
+
+
+def test_bundled_configs_load_by_name_and_all_validate():
+    """Every bundled config is addressable by name and is a valid scene or design study
+    (whose scene is bundled too)."""
+    from sphjax.config import config_path, read_yaml
+    from sphjax.data import bundled_configs, is_study
+    from sphjax.design.config import DesignConfig
+    configs = bundled_configs()
+    assert {"dam_break_2d", "tsunami_coast_3d", "breakwater_design_2d"} <= set(configs)
+    for name, path in configs.items():
+        assert config_path(name) == path
+        if is_study(path):
+            study = DesignConfig.model_validate(read_yaml(path))
+            assert sphjax.load_config(Path(study.scene).stem, study.set).name
+        else:
+            assert sphjax.load_config(name).name
+    with pytest.raises(sphjax.ConfigError, match="no bundled config has that name"):
+        sphjax.load_config("dam_brake_2d")

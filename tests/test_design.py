@@ -274,10 +274,10 @@ def test_normalised_optimiser_steps_scale_with_each_bound_range(tmp_path):
 def test_slide_along_removes_only_the_component_that_spends_more():
     g = {"a": jnp.array([1.0]), "b": jnp.array(-2.0)}
     n = {"a": jnp.array([1.0]), "b": jnp.array(1.0)}          # descent along -g would raise n . v
-    s = design._slide_along(g, n)
+    s = design.slide_along(g, n)
     assert float(s["a"][0]) == pytest.approx(1.5) and float(s["b"]) == pytest.approx(-1.5)
     assert float(s["a"][0] * n["a"][0] + s["b"] * n["b"]) == pytest.approx(0.0, abs=1e-7)
-    same = design._slide_along({"a": jnp.array([1.0]), "b": jnp.array(0.5)}, n)   # descent spends less
+    same = design.slide_along({"a": jnp.array([1.0]), "b": jnp.array(0.5)}, n)   # descent spends less
     assert float(same["a"][0]) == 1.0 and float(same["b"]) == 0.5
 
 

@@ -20,7 +20,7 @@ def _grad_memory(frames, steps, checkpoint, value=False):
     params, state, nbrs = sim.init()
 
     def loss(p):
-        final, _, _ = sim.rollout_fn(p, state, nbrs, frames)
+        final, _, _, _ = sim.rollout_fn(p, state, nbrs, {}, frames)
         return jnp.sum(final.position[:, 0])
 
     compiled = jax.jit(jax.grad(loss)).lower(params).compile()

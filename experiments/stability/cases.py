@@ -507,7 +507,7 @@ def measure(case: str, run: CheckedRun) -> dict:
         m["crossings"] = int(cross.sum())
         m["lowest_crossing"] = float(crest[cross].min()) if cross.any() else np.inf
         m["far_side_end"] = int(far[-1].sum())
-        m["thickness"] = float(2 * s.initial_params()["solids"]["breakwater"]["half_size"][0])
+        m["thickness"] = float(2 * s.initial_params().solids["breakwater"]["half_size"][0])
         m["h"] = s.smoothing_length
     elif case == "box_corner_3d":
         m["min_wall_distance"] = float(np.min(np.minimum(x - np.asarray(s.lower), np.asarray(s.upper) - x)))

@@ -23,9 +23,9 @@ SHAPE_TAGS = {"box", "rounded_box", "sphere", "halfspace", "capsule", "cylinder"
 class Domain(Model):
     """Simulation box [lower, upper] in m; non-periodic axes get walls when the
     scene lists the ``walls`` effect."""
-    lower: Vec
-    upper: Vec
-    periodic: Union[bool, list[bool]] = False
+    lower: Vec = Field(description="lower corner (D,), m")
+    upper: Vec = Field(description="upper corner (D,), m")
+    periodic: Union[bool, list[bool]] = Field(False, description="periodic axes: all (true) or one flag per axis")
 
     @model_validator(mode="after")
     def _order(self):
@@ -42,13 +42,13 @@ class InitialFlow(Model):
     ``height`` H whose crest is at x = ``crest``, travelling along +x (``direction: 1``)
     or -x over still water of ``depth`` d, default the level above the domain floor)."""
     type: Literal["rest", "hydrostatic", "taylor_green", "solitary_wave"] = "hydrostatic"
-    velocity: Optional[Vec] = None
-    speed: float = Field(1.0, gt=0)
-    length: float = Field(1.0, gt=0)
-    height: Optional[float] = Field(None, gt=0)
-    crest: Optional[float] = None
-    depth: Optional[float] = Field(None, gt=0)
-    direction: Literal[1, -1] = 1
+    velocity: Optional[Vec] = Field(None, description="uniform initial velocity (D,), m/s")
+    speed: float = Field(1.0, gt=0, description="taylor_green: amplitude, m/s")
+    length: float = Field(1.0, gt=0, description="taylor_green: side of the periodic square, m")
+    height: Optional[float] = Field(None, gt=0, description="solitary_wave: wave height H, m")
+    crest: Optional[float] = Field(None, description="solitary_wave: crest position x, m")
+    depth: Optional[float] = Field(None, gt=0, description="solitary_wave: still-water depth d, m")
+    direction: Literal[1, -1] = Field(1, description="solitary_wave: travelling along +x (1) or -x (-1)")
 
     @model_validator(mode="after")
     def _solitary(self):
@@ -59,15 +59,16 @@ class InitialFlow(Model):
 
 class FluidBlock(Model):
     """A block of fluid: its ``region``, the ``lattice`` it is filled on and how it starts."""
-    region: FluidRegion
-    lattice: Literal["square", "hex", "cubic", "hcp"] = "square"
-    initial: InitialFlow = InitialFlow()
+    region: FluidRegion = Field(description="where the fluid is: a shape, or still water below a level")
+    lattice: Literal["square", "hex", "cubic", "hcp"] = Field("square", description=(
+        "the initial lattice: square or hex (2D), cubic or hcp (3D)"))
+    initial: InitialFlow = Field(InitialFlow(), description="how it starts (fluid[].initial)")
 
 
 class Solid(Model):
     """A named solid structure; its numeric shape parameters are differentiable."""
-    name: str
-    shape: SolidShape
+    name: str = Field(description="the wall's name (impulse parts, design structures)")
+    shape: SolidShape = Field(description="its shape")
 
 
 class Coast(Model):

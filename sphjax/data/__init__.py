@@ -14,13 +14,27 @@ def bundled_configs() -> dict[str, Path]:
 
 
 def describe(path: Path) -> str:
-    """The first comment line of a bundled config (what it is), or ''."""
+    """What a bundled config is: the first sentence of its leading comment, or ''."""
+    words = []
     for line in Path(path).read_text().splitlines():
-        if line.startswith("#"):
-            return line.lstrip("# ").strip()
-        if line.strip():
+        if not line.startswith("#"):
             break
-    return ""
+        words.append(line.lstrip("#").strip())
+    text = " ".join(w for w in words if w)
+    for end in (". ", ": ", "; "):
+        if end in text:
+            text = text[:text.index(end)]
+    return text.rstrip(".")
+
+
+def is_study(path: Path) -> bool:
+    """Whether a config file is a design study (it names a ``scene``) rather than a scene."""
+    import yaml
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError:
+        return False
+    return isinstance(raw, dict) and "scene" in raw and "dim" not in raw
 
 
 def find_config(name: str | Path) -> Path | None:

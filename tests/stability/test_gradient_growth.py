@@ -47,7 +47,8 @@ pytestmark = pytest.mark.slow
 
 def _norm_keys(norms):
     """{leaf path: norms} -> {"norm_<path>": norms}, keys that np.savez accepts."""
-    return {"norm" + k.replace("'", "").replace("[", "_").replace("]", ""): v for k, v in norms.items()}
+    return {"norm" + k.replace("'", "").replace(".", "_").replace("[", "_").replace("]", ""): v
+            for k, v in norms.items()}
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,8 @@ reference series tests/data/tgv2d_Re100_decay.csv (analytic, -8 pi^2/Re = -0.789
 The kinetic energy (domain mean of |u|^2 / 2, Ekin_mean in the CSV) decays at twice that
 rate and is held to the same 5 %.
 
-The scheme needs the ``shifting`` effect, which moves particles; until sphjax.simulate
-applies the shift hooks (``SUPPORTS_SHIFTING``) these tests are expected to fail with
-NotImplementedError at trace time.
+The scheme needs the ``shifting`` effect, which moves particles (the step applies the
+effects' shift hooks, ``Simulation.shift_fn``).
 """
 from __future__ import annotations
 
@@ -20,7 +19,6 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import xla as simulate
 from sphjax.post.reference import read_reference
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,9 +30,6 @@ RE = 100.0
 
 # one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("taylor_green")]
-needs_shifting = pytest.mark.xfail(
-    not getattr(simulate, "SUPPORTS_SHIFTING", False), raises=NotImplementedError, strict=True,
-    reason="particle shifting needs Simulation.step_fn to apply the effects' shift hooks")
 
 
 def decay_rate(t, values, window=WINDOW):
@@ -60,7 +55,6 @@ def test_reference_is_the_analytic_decay():
     assert decay_rate(ref["t"], ref["umax_over_U"]) == pytest.approx(-8 * np.pi**2 / RE, rel=1e-4)
 
 
-@needs_shifting
 def test_max_velocity_decay_rate(vortex):
     ref = vortex["ref"]
     expected = decay_rate(ref["t"], ref["umax_over_U"])
@@ -69,7 +63,6 @@ def test_max_velocity_decay_rate(vortex):
     assert abs(rate / expected - 1) < 0.05, f"max|u| decays at {rate:.4f} 1/s, reference {expected:.4f} 1/s"
 
 
-@needs_shifting
 def test_kinetic_energy_decay_rate(vortex):
     ref = vortex["ref"]
     expected = decay_rate(ref["t"], ref["Ekin_mean"])

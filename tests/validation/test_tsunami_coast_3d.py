@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 import sphjax
-from sphjax.config import DATA_DIR
+from sphjax.data import DATA_DIR
 from sphjax.waves import solitary_surface
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,5 +1,5 @@
-# The 3D bay of configs/tsunami_coast_3d.yaml with a rubble mound as its breakwater, the
-# scene that configs/breakwater_design_3d.yaml optimises.  Same coast, wave and resolution
+# The 3D bay of tsunami_coast_3d with a rubble mound as its breakwater, the
+# scene that breakwater_design_3d optimises.  Same coast, wave and resolution
 # (dx = 0.025 m, d/dx = 4, ~9k particles, as coarse as the wave allows); the mound (crest
 # 0.3 m long across the middle of the bay mouth, crest 3 cm above the wave crest, 1:1 side
 # slopes) has differentiable centre [x, y], crest height and width, half-length and plan

@@ -1,8 +1,8 @@
-# Breakwater design study (run: sphjax optimize configs/breakwater_design_2d.yaml).
+# Breakwater design study on the 2D flume: a mound moved and reshaped to shield the beach.
 # Minimise the normal impulse the wave deals to the protected stretch of the beach in
-# configs/breakwater_flume_2d.yaml by moving and reshaping its mound, under a material
+# breakwater_flume_2d by moving and reshaping its mound, under a material
 # budget (section area, m^2), a navigation channel that must stay clear, and the rule that
-# the mound stays in the water.  Variables are the mound's SDF parameters (sphjax.geometry.sdf.mound).
+# the mound stays in the water.  Variables are the mound's SDF parameters (sphjax.geometry.shapes.Mound).
 scene: breakwater_flume_2d.yaml
 structure: breakwater
 variables:
@@ -16,5 +16,5 @@ constraints:
   keep_out: [{lower: [0.3], upper: [0.55]}]     # navigation channel
   in_water: true
 optimizer: {name: adam, learning_rate: 0.01}
-smoothing: {members: 2, sigma: 0.05, gradient: finite_difference}   # differences of the smoothed loss (see README)
+smoothing: {members: 2, sigma: 0.05, gradient: finite_difference}   # differences of the smoothed loss (docs/design-gradients.md)
 iterations: 12

@@ -1,12 +1,12 @@
-# 3D breakwater design study on the bundled bay (run: sphjax optimize configs/breakwater_design_3d.yaml).
+# 3D breakwater design study on the bundled bay: a rubble mound moved, turned and resized.
 # Minimise the impulse the tsunami deals to the head of the bay (impulse.protected of
-# configs/breakwater_bay_3d.yaml) by moving, turning and resizing its rubble mound, under a
+# breakwater_bay_3d) by moving, turning and resizing its rubble mound, under a
 # material budget (volume, m^3), a navigation channel along the bay's west side that must stay
 # clear, and the rule that the crest's ends stay in the water.  In 3D the keep-out and in-water
 # rules are enforced by penalty (projection in 3D clips bounds and scales to the budget only).
 # Variables are the mound's SDF parameters: centre [x, y] (m), crest height (m), half-length
 # (m) and plan angle (rad from the y axis).  The gradient is the finite-difference remedy
-# (central differences of the smoothed loss, step 10 % of each bound range; README): over
+# (central differences of the smoothed loss, step 10 % of each bound range; docs/design-gradients.md): over
 # ~1900 steps in 3D the reverse-mode gradient has exploded (|g| 4.5e8).  Its 11 rollouts
 # (centre, +-step along 5 components) run one after another (batch: 1), one compiled
 # rollout reused: ~25 min per iteration on 2 busy CPU cores (2026-12-17), where one vmapped

@@ -1,5 +1,5 @@
-# Equal-budget breakwater design (run: sphjax optimize configs/breakwater_design_runup_2d.yaml;
-# experiments/design/equal_budget/run.py runs it against random search and checks the result).  Start: the wide, low, gently
+# Equal-budget breakwater design against the run-up on a 2D beach.
+# experiments/design/equal_budget/run.py runs it against random search and checks the result.  Start: the wide, low, gently
 # sloped submerged mound of flume.yaml (section 0.0072 m^2).  The optimiser may move it and
 # trade crest width and side slope for crest height, but never use more material than it
 # started with.  Loss: the run-up's impulse on the dry beach (protected stretch), relative to

@@ -1,7 +1,7 @@
 # 2D flume for breakwater design: a solitary wave (H = 0.03 m on d = 0.1 m, H/d = 0.3) runs
 # over a submerged rubble-mound breakwater onto a 1:4 beach (a sloped plane, the protected
 # shore).  The impulse record bins the normal impulse on the beach along x; the design study
-# configs/breakwater_design_2d.yaml moves and reshapes the mound to reduce it.
+# breakwater_design_2d moves and reshapes the mound to reduce it.
 # d/dx = 5 keeps one reverse-mode rollout (~1,900 steps, ~500 particles) at tens of seconds on
 # 2 CPU cores; refine particles.spacing for real studies.
 name: breakwater_flume_2d

@@ -1,9 +1,9 @@
-# 2D run-up flume of the equal-budget design study (configs/breakwater_design_runup_2d.yaml,
+# 2D run-up flume of the equal-budget design study (breakwater_design_runup_2d,
 # experiments/design/equal_budget/run.py).
 # A solitary wave (H = 0.03 m on d = 0.1 m, H/d = 0.3) runs over a breakwater onto a 1:4 beach.
 # The protected stretch is the dry beach above the still-water line (x 1.6-2.0 m), so the
 # record there is the run-up's impulse alone: still water deals it none, and a breakwater can
-# in principle remove all of it (on configs/breakwater_flume_2d.yaml the protected stretch
+# in principle remove all of it (on breakwater_flume_2d the protected stretch
 # starts below the waterline, where the hydrostatic load, ~40 of its 69 N s, is out of reach).
 # The starting design is a plausible but poor one: a wide, low, gently sloped submerged mound.
 # d/dx = 5 for the study (351 particles, 2,576 steps); run.py confirms at d/dx 10

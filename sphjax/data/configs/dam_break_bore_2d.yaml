@@ -1,6 +1,6 @@
 # 2D dam-break bore onto a beach, for quick hard impacts: a water column a = 0.125 m wide and
 # 2a = 0.25 m high (the n = 2 column of Martin & Moyce 1952) is released at the offshore wall of
-# the dry flume of configs/tsunami_beach_2d.yaml (the bundled 1:19.85 beach
+# the dry flume of tsunami_beach_2d (the bundled 1:19.85 beach
 # sphjax/data/synolakis_beach.csv, toe at x = 1.3 m).  The surge runs along the bed at about
 # 2 sqrt(g a) ~ 2.2 m/s, climbs the slope and slams into the seawall, the domain's vertical face
 # at x = 1.9 m (the beach is 3 cm high there), at t ~ 0.8 s.  The domain floor is 5 cm below the

@@ -35,11 +35,14 @@ class _PerItem:
 
     # ------------------------------------------------------------ construction
     @classmethod
-    def from_columns(cls, a, layout: str):
-        """From an (N, B) array: column b holds body b."""
+    def from_columns(cls, a, layout: str, *index):
+        """From an (N, B, ...) array: column b holds body b; ``index`` picks the trailing entry
+        (e.g. the component k of (N, B, D) normals).  Each body's values are sliced straight
+        from ``a``: a slice of a slice (``a[:, :, k]`` then ``[:, b]``) made XLA:CPU fuse the
+        wall terms into ~40 more loops and run the 2D dam break's step 1.3x slower."""
         if layout == "axis":
-            return cls(stack=a.T)
-        return cls(items=[a[:, b] for b in range(a.shape[1])])
+            return cls(stack=a[(slice(None), slice(None)) + index].T)
+        return cls(items=[a[(slice(None), b) + index] for b in range(a.shape[1])])
 
     def _new(self, items=None, stack=None):
         return type(self)(items=items, stack=stack)
@@ -200,4 +203,4 @@ def vector_columns(vector, bodies):
 
 def vector_from_array(a, layout: str):
     """A per-body vector (a list of D PerBody) from an (N, B, D) array."""
-    return [PerBody.from_columns(a[:, :, k], layout) for k in range(a.shape[2])]
+    return [PerBody.from_columns(a, layout, k) for k in range(a.shape[2])]

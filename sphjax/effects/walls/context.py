@@ -52,7 +52,7 @@ class WallContext:
         self.distance_array, self.normal_array = d, n
         self.n_bodies = d.shape[1]
         self.distance = PerBody.from_columns(d, layout)
-        self.normal = [PerBody.from_columns(n[:, :, k], layout) for k in range(n.shape[2])]
+        self.normal = [PerBody.from_columns(n, layout, k) for k in range(n.shape[2])]
         self.density, self.pressure = fields["density"], fields.get("pressure")
         self.velocity, self.mass = fields["velocity"], fields["mass"]
         self.ghost_mass = jnp.asarray(scene.mass, self.density.dtype)

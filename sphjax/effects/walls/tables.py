@@ -185,7 +185,7 @@ class Lookup:
 
     def row(self, key) -> PerBody:
         """The sums of ``key`` beyond each body, per body."""
-        return PerBody.from_columns(self.row_array(key), self.layout)
+        return PerBody.from_columns(self._rows, self.layout, self.keys.index(key))
 
     def row_sum(self, key):
         """(N,) the sum over the bodies of :meth:`row_array`."""
@@ -197,7 +197,7 @@ class Lookup:
 
     def corner(self, key) -> PerCorner:
         """The sums of ``key`` beyond both planes of each corner, per corner."""
-        return PerCorner.from_columns(self.corner_array(key), self.layout)
+        return PerCorner.from_columns(self._corners, self.layout, self.corner_keys.index(key))
 
 
 def _corner_patches(tables, keys=CORNER_KEYS):
