@@ -218,17 +218,11 @@ class Simulation:
         n = state.position.shape[0]
         x = state.position
         fields = {"position": x, "velocity": state.velocity, "density": state.density, "mass": state.mass}
-        shifting = [eff for eff in self.effects if eff.shifts]
+        shifting = tuple(eff for eff in self.effects if eff.shifts)
         wctx = None
-        if s.walls:
-            keys = {}
-            for eff in shifting:
-                for q, ks in eff.wall_keys().items():
-                    keys[q] = tuple(sorted(set(keys.get(q, ())) | set(ks)))
-            from sphjax.effects.walls.context import WallContext
-            walls = self.walls_fn(params, x)
-            if walls[0].shape[1]:
-                wctx = WallContext(s, params, fields, walls, keys, rates.layout)
+        if s.walls:       # the ghosts' share: a wall context with the tables the shifting effects read
+            wctx = RateModel(s, shifting, self.neighbours, self.walls_fn).wall_context(params, fields,
+                                                                                      self.walls_fn(params, x))
         contexts = rates.pair_contexts(params, fields, nbrs)
         for eff in shifting:
             total = jnp.zeros_like(x) if wctx is None else eff.shift_wall(wctx)

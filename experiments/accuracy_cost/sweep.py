@@ -507,6 +507,12 @@ def plot_pareto(ds, out_dir: Path) -> list[Path]:
         wall, err = ds["wall_s"].values[idx], ds["error"].values[idx]
         sett, res = ds["setting"].values[idx], ds["resolution"].values[idx]
         lad = ds["ladder"].values[idx] & (sett == "baseline")
+        ax.set_title(f"{case} ({CASES[case].resolution_name})", fontsize=9)
+        if not np.any(np.isfinite(wall) & np.isfinite(err) & (err > 0)):
+            # every run of the case failed or scored 0: nothing to draw on log axes (which
+            # cannot lay out an empty panel)
+            ax.text(0.5, 0.5, "no scored run", ha="center", va="center", transform=ax.transAxes)
+            return
         order = np.argsort(res[lad])
         ax.plot(wall[lad][order], err[lad][order], "k-", lw=0.8, alpha=0.5, label="baseline ladder")
         names = list(SETTINGS)
@@ -532,7 +538,6 @@ def plot_pareto(ds, out_dir: Path) -> list[Path]:
             axis.set_minor_formatter(ticker.NullFormatter())
         ax.set_xlabel("wall time, s (median, compile excluded)")
         ax.set_ylabel("error")
-        ax.set_title(f"{case} ({CASES[case].resolution_name})", fontsize=9)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=6, loc="best")
 

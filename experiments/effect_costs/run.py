@@ -12,8 +12,8 @@ Two scenes:
   (target <= 1.10), and the record with ``impulse.parts: all`` (each face of the domain
   box split out and binned too, not only the coast).
 
-    python experiments/effect_costs.py [--particles 20000] [--repeats 7] [--steps 100]
-        [--only dam_break|beach] [--variant TEXT ...] [--json experiments/out/effect_costs.json]
+    python experiments/effect_costs/run.py [--particles 20000] [--repeats 7] [--steps 100]
+        [--only dam_break|beach] [--variant TEXT ...] [--json experiments/effect_costs/effect_costs.json]
 
 The recording overhead is printed two ways: the ratio of the two medians, and the median
 (with quartiles) of the ratios of each interleaved pair of calls, which cancels the slow

@@ -10,10 +10,13 @@ Usage:  python experiments/stability/fastest_particles.py [a_dx]
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from experiments.stability import cases as st
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.stability import cases as st  # noqa: E402
 
 
 def main(a_dx: float = 40.0):

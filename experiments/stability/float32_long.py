@@ -11,9 +11,13 @@ Usage:  python experiments/stability/float32_long.py [--steps 100000] [--float64
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
-from experiments.stability import cases as st
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.stability import cases as st  # noqa: E402
 
 
 def main():

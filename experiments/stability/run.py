@@ -1,6 +1,6 @@
 """Hard stability cases of issue 5 at full size; prints the measured criteria of each.
 
-The CI versions (tests/stability/) run the same scenes, from sphjax/stability.py, reduced:
+The CI versions (tests/stability/) run the same scenes, from experiments/stability/cases.py, reduced:
   case              CI size                         full size (this script)
   violent_impact    a/dx = 10, tau = 8               a/dx = 40, tau = 8
   still_water       H/dx = 10, 20 s                  H/dx = 50, 20 s (~100k steps, the slowest)
@@ -16,11 +16,15 @@ Usage:  python experiments/stability/run.py [CASE ...] [--ci]   (--ci: the CI si
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from experiments.stability import cases as st
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.stability import cases as st  # noqa: E402
 
 FULL = {
     "violent_impact": lambda: st.violent_impact(a_dx=40.0, tau_end=8.0),
@@ -92,7 +96,7 @@ def run_gradients(ci: bool):
     print(f"== gradients: a/dx = {a_dx:g}, {seconds:.1f} s with compile; steps {steps.tolist()}")
     for name, v in norms.items():
         print(f"   |d cx / d {name}|: " + ", ".join(f"{x:.4g}" for x in v))
-    g = norms["['gravity']"]
+    g = norms[".gravity"]                  # the leaf path of Params.gravity
     print("   gravity-gradient growth per doubling (bound 8):",
           ", ".join(f"{g[2 * k - 1] / g[k - 1]:.3g}" for k in (1, 2, 4)))
     # the obstacle acts from the bore's arrival: judged in the steps since then (2,000 of them

@@ -19,6 +19,7 @@ Usage:  python experiments/validation/dam_break_buchner.py [--resolution 40 80] 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -26,9 +27,12 @@ import numpy as np
 
 import sphjax
 from sphjax.post.recorders import probe_pressure, wall_pressure
-from experiments.validation.metrics import (BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
-                               BUCHNER_PLATEAU_WINDOW, buchner_config, impact_time, plateau_pressure,
-                               read_reference)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.validation.metrics import (  # noqa: E402
+    BUCHNER_DEPTH, BUCHNER_IMPACT_THRESHOLD, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU,
+    BUCHNER_PLATEAU_WINDOW, buchner_config, impact_time, plateau_pressure, read_reference)
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

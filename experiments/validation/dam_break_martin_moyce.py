@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -21,7 +22,10 @@ import numpy as np
 
 import sphjax
 from sphjax.post.recorders import column_height, surge_front
-from experiments.validation.metrics import MM_MAX_SHIFT, martin_moyce_scores, read_reference
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.validation.metrics import MM_MAX_SHIFT, martin_moyce_scores, read_reference  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

@@ -12,13 +12,17 @@ Usage:  python experiments/validation/hydrostatic.py [--spacing 0.02] [--t-end 4
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 import sphjax
-from experiments.validation.metrics import hydrostatic_scores
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.validation.metrics import hydrostatic_scores  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -30,8 +31,11 @@ import numpy as np
 
 import sphjax
 from sphjax.post.recorders import shoreline
-from experiments.validation.metrics import solitary_wave_scores
 from sphjax.waves import solitary_celerity
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.validation.metrics import solitary_wave_scores  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

@@ -19,7 +19,10 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from experiments.validation.metrics import decay_rate, read_reference, taylor_green_rate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))     # the repository root: experiments.*
+
+from experiments.validation.metrics import decay_rate, read_reference, taylor_green_rate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

@@ -2,8 +2,8 @@
 
 Each effect of :mod:`sphjax.effects` (and each observer of :mod:`sphjax.observers`) is built
 from its own section here (the effect's ``section`` attribute names it), so adding an
-effect adds its name to :data:`EFFECT_NAMES`, its section class and its field in
-:class:`EffectSections`, and nothing else in the config.
+effect adds its name to :data:`EFFECT_NAMES` and its section class here, and the section's
+field to :class:`sphjax.config.SceneConfig` (docs/adding-an-effect.md).
 """
 from __future__ import annotations
 
@@ -128,14 +128,3 @@ class Impulse(Model):
     shore: Optional[str] = None
     protected: Optional[Protected] = None
     parts: Union[Literal["all"], list[str], None] = None
-
-
-class EffectSections(Model):
-    """The sections of the effects and observers (each optional, with defaults)."""
-    artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
-    density_diffusion: DensityDiffusion = DensityDiffusion()
-    walls: Walls = Walls()
-    wall_friction: WallFriction = WallFriction()
-    shifting: Shifting = Shifting()
-    damping: Damping = Damping()
-    impulse: Impulse = Impulse()

@@ -205,7 +205,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     write_best(study, out, best_vars)
     summary = {"iterations": len(history), "initial_impulse": history[0]["impulse"],
                "best_iteration": best, "best_impulse": history[best]["impulse"],
-               "ratio": history[best]["impulse"] / history[0]["impulse"],
+               "ratio": history[best]["impulse"] / history[0]["impulse"] if history[0]["impulse"] else float("nan"),
                "best_params": {k: v.tolist() for k, v in best_vars.items()}}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary

@@ -16,8 +16,8 @@ The hooks (every one optional; the defaults contribute nothing):
   ``own``: what this effect's ``particle`` and ``wall`` returned besides rates);
 * ``kinematics(time)`` -> {wall name: state}: the state of walls the effect moves, at ``time``
   (``Params.moving``);
-* ``constrain(ctx: ParticleContext-free args)`` -> (position, velocity): a projection after
-  the drift;
+* ``constrain(scene, params, position, velocity, walls_fn)`` -> (position, velocity): a
+  projection after the drift;
 * ``shift_pair(ctx)``, ``shift_wall(ctx)``, ``shift_limit(shift)``: a position shift applied
   after the step, for effects that declare ``shifts = True`` (particle shifting).
 
@@ -151,8 +151,9 @@ class PairContext:
 @dataclasses.dataclass(frozen=True)
 class ParticleContext:
     """What per-particle terms read: the scene, the params, the particles' fields
-    (``position``, ``velocity``, ``density``, ``pressure``, ``mass``; (N, D) or (N,)) and the
-    :class:`~sphjax.effects.walls.context.WallContext` (None without walls)."""
+    (``position``, ``velocity``, ``density``, ``pressure``, ``mass``; (N, D) or (N,)) and
+    ``walls``, every effect's wall terms with the context they were computed in
+    (:class:`sphjax.rates.WallTerms`; None without walls)."""
 
     scene: object
     params: object

@@ -244,7 +244,7 @@ def main(argv=None):
           f"material {s['best_material']:.5f}, params {s['best_params']}")
     print(f"random search: {n_random} designs ({n_random * m} rollouts): best {res['random']['best']:.3f}, "
           f"params {res['random']['best_params']}; {res['random']['failed']} unclean")
-    for i in (0, 2, 5, len(g_loss) - 1):
+    for i in sorted({0, 2, 5, len(g_loss) - 1}):      # a set: a short study has no duplicate lines
         if i < len(g_loss):
             print(f"  budget of {i + 1} iterations ({k_at[i]} random designs): gradient best {np.min(g_loss[:i + 1]):.3f}, "
                   f"random expected best {res['random']['expected_best_at_iteration_budget'][i]:.3f}")
