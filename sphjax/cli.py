@@ -6,31 +6,57 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import yaml
 
 
 def _out_dir(args, conf) -> Path:
-    if args.out:
-        return Path(args.out)
+    if args.out is not None:
+        return Path(args.out) if args.out.strip() else args.out
     if conf.output.dir:
         return Path(conf.output.dir)
     return Path("runs") / conf.name
 
 
+def _config_text(conf) -> str:
+    return yaml.safe_dump(conf.model_dump(mode="json"), sort_keys=False)
+
+
+def _differences(a: dict, b: dict, path: str = "") -> list[str]:
+    """Key paths where two raw configs differ."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        p = f"{path}.{k}" if path else str(k)
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _differences(x, y, p)
+        elif x != y:
+            out.append(p)
+    return out
+
+
 def cmd_run(args) -> int:
-    from sphjax.config import ConfigError, load_config
+    from sphjax.config import ConfigError, load_config, parse_config, read_yaml
+    from sphjax.rundir import RunFolder, check_out
     from sphjax.scene import build_scene
 
     try:
         conf = load_config(args.config, args.set)
-        out = _out_dir(args, conf)
-        if out.exists() and not args.force:
-            raise ConfigError(f"run directory {str(out)!r} already exists; choose another with --out "
-                              "or replace it with --force")
+        out = check_out(args.resume if args.resume else _out_dir(args, conf), force=args.force,
+                        resume=bool(args.resume))
+        folder = RunFolder(out, every=args.checkpoint_every)
+        if args.resume:
+            if not folder.has_checkpoint():
+                raise ConfigError(f"--resume {str(out)!r}: nothing to resume (no checkpoint.npz: the run is "
+                                  "finished, or it stopped before its first frame)")
+            saved = parse_config(read_yaml(out / "config.yaml"), source=str(out / "config.yaml"))
+            diff = _differences(saved.model_dump(mode="json"), conf.model_dump(mode="json"))
+            if diff:
+                raise ConfigError(f"--resume {str(out)!r}: {args.config} (with --set) differs from the run's "
+                                  f"config.yaml at {', '.join(diff[:5])}; resume with the run's own config")
         scene = build_scene(conf)
+        check_size(scene, args)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -38,10 +64,54 @@ def cmd_run(args) -> int:
         print(note)
     print(f"scene {scene.name}: {scene.n_particles} particles, dt = {scene.dt:.4g} s, "
           f"{scene.n_frames} frames x {scene.steps_per_frame} steps -> {out}")
-    result, code = _run_into(scene, out, progress=not args.no_progress)
+    if not args.resume:
+        folder.create(_config_text(conf))
+    result, code = _run_into(scene, folder, progress=not args.no_progress, resume=bool(args.resume),
+                             command=args.config)
+    if code == 130:
+        return code
     print(result.summary())
     print(f"wrote {out / 'result.nc'}" + (f" and {out / 'impulse.nc'}" if result.records else ""))
     return code
+
+
+#: the largest run `sphjax run` starts without --allow-large (overridable: --max-particles, --max-steps)
+MAX_PARTICLES = 20_000_000
+MAX_STEPS = 10_000_000
+BYTES_PER_PARTICLE = {2: 2_000, 3: 12_000}      # host + device memory of a run, measured order of magnitude
+
+
+def check_size(scene, args) -> None:
+    """Refuse a run too large for this machine before anything is allocated: more particles or
+    steps than the limits (``--max-particles``, ``--max-steps``), or more memory than is free;
+    ``--allow-large`` lifts all three."""
+    from sphjax.errors import ConfigError
+    if getattr(args, "allow_large", False):
+        return
+    n, steps = scene.n_particles, scene.n_frames * scene.steps_per_frame
+    max_n = getattr(args, "max_particles", None) or MAX_PARTICLES
+    max_steps = getattr(args, "max_steps", None) or MAX_STEPS
+    if n > max_n:
+        raise ConfigError(f"particles.spacing = {scene.spacing:g} m gives {n:,} particles, above the limit "
+                          f"{max_n:,} (--max-particles N or --allow-large to run it anyway)")
+    if steps > max_steps:
+        raise ConfigError(f"{steps:,} steps (dt = {scene.dt:.3g} s to t_end = {scene.config.solver.t_end:g} s) "
+                          f"is above the limit {max_steps:,} (--max-steps N or --allow-large to run it anyway)")
+    need = n * BYTES_PER_PARTICLE[scene.dim]
+    free = _free_memory()
+    if free is not None and need > free:
+        raise ConfigError(f"{n:,} particles need about {need / 2**30:.1f} GiB, more than the {free / 2**30:.1f} GiB "
+                          "free (--allow-large to run it anyway)")
+
+
+def _free_memory() -> int | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
 
 
 def cmd_plot(args) -> int:
@@ -64,17 +134,27 @@ def cmd_plot(args) -> int:
 def cmd_optimize(args) -> int:
     from sphjax import design
     from sphjax.config import ConfigError
+    from sphjax.rundir import check_out, is_run_dir, mark
     try:
+        if args.iterations is not None and args.iterations < 1:
+            raise ConfigError(f"--iterations {args.iterations}: give at least 1")
         study = design.load_study(args.config, args.set)
-        out = Path(args.out or f"runs/design_{study.path.stem}")
-        if out.exists() and not (args.resume or args.force):
-            raise ConfigError(f"study directory {str(out)!r} already exists; continue it with --resume, "
-                              "replace it with --force or choose another with --out")
-        if args.force and out.exists() and not args.resume:
-            shutil.rmtree(out)
+        design.make_optimizer(study.config.optimizer)          # a misspelt optimiser is bad input
+        target = Path(args.out) if args.out is not None and args.out.strip() else (
+            args.out if args.out is not None else Path(f"runs/design_{study.path.stem}"))
+        out = check_out(target, force=args.force and not args.resume, resume=args.resume and Path(target).exists(),
+                        kind="study")
+        if args.resume and not (out / "state.npz").is_file():
+            raise ConfigError(f"--resume: no {out / 'state.npz'} to resume from")
+        check_size(study.scene, args)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if out.exists() and not args.resume:                 # a sphjax study folder, replaced with --force
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not is_run_dir(out):
+        mark(out, "study")
     s = study.scene
     print(f"design study {study.path.name}: scene {s.name}, {s.n_particles} particles, "
           f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
@@ -94,33 +174,43 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def _run_into(scene, out: Path, progress: bool):
-    """Run a scene into ``out`` (result.nc, impulse.nc, config.yaml, summary.txt), written into a
-    temporary sibling and moved into place, so a failure leaves no partial directory."""
+def _run_into(scene, folder, progress: bool, resume: bool = False, command: str = "CONFIG"):
+    """Run a scene into its :class:`~sphjax.rundir.RunFolder` (result.nc, impulse.nc, config.yaml,
+    summary.txt), streaming frames and checkpoints as it goes; returns (result, exit code): 0,
+    3 (unstable: the frames up to the last good one are kept), 130 (interrupted: the frames so
+    far are kept and the run can be resumed)."""
+    import signal
+
     from sphjax.errors import SimulationUnstable
     from sphjax.post.io import write_netcdf
     from sphjax.runner import run
+
+    def to_interrupt(signum, frame):
+        raise KeyboardInterrupt
+
     code = 0
+    previous = signal.signal(signal.SIGTERM, to_interrupt)
     try:
-        result = run(scene, progress=progress)
+        result = run(scene, progress=progress, folder=folder, resume=resume)
     except SimulationUnstable as e:
         print(f"error: {e}", file=sys.stderr)
         result, code = e.result, 3
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write_netcdf(result.to_xarray(), tmp / "result.nc")
-        imp = result.impulse_dataset()
-        if imp is not None:
-            write_netcdf(imp, tmp / "impulse.nc")
-        (tmp / "config.yaml").write_text(yaml.safe_dump(scene.config.model_dump(mode="json"), sort_keys=False))
-        (tmp / "summary.txt").write_text(result.summary() + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
+        signal.signal(signal.SIGTERM, previous)
+    out = folder.path
+    write_netcdf(result.to_xarray(), out / "result.nc")
+    imp = result.impulse_dataset()
+    if imp is not None:
+        write_netcdf(imp, out / "impulse.nc")
+    (out / "summary.txt").write_text(result.summary() + "\n")
+    if result.interrupted:
+        t = float(result.frames["time"][-1])
+        print(f"interrupted: the frames up to t = {t:.5g} s are in {out / 'result.nc'}; continue with "
+              f"sphjax run {command} --resume {out}", file=sys.stderr)
+        return result, 130
+    if code == 0:
+        folder.clean()
+        (out / "checkpoint.npz").unlink(missing_ok=True)
     return result, code
 
 
@@ -129,6 +219,7 @@ def cmd_compare(args) -> int:
     from sphjax.config import ConfigError, load_config, parse_config
     from sphjax.observers import impulse
     from sphjax.post.plot import impulse_heatmap, snapshot
+    from sphjax.rundir import RunFolder, check_out, mark
     from sphjax.scene import build_scene
     try:
         conf = load_config(args.config, args.set)
@@ -138,27 +229,34 @@ def cmd_compare(args) -> int:
                               f"{', '.join(names) or 'none'})")
         if "impulse" not in conf.effects:
             raise ConfigError(f"{args.config}: effects: the comparison needs the 'impulse' effect")
-        out = Path(args.out or f"runs/compare_{conf.name}")
-        if out.exists() and not args.force:
-            raise ConfigError(f"run directory {str(out)!r} already exists; choose another with --out "
-                              "or replace it with --force")
+        target = Path(args.out) if args.out is not None and args.out.strip() else (
+            args.out if args.out is not None else Path(f"runs/compare_{conf.name}"))
+        out = check_out(target, force=args.force, kind="comparison")
         raw = conf.model_dump(mode="json")
         raw["solids"] = [s for s in raw["solids"] if s["name"] != args.without]
         scenes = {"with": build_scene(conf), "without": build_scene(parse_config(raw))}
+        for scene in scenes.values():
+            check_size(scene, args)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if out.exists():                                     # a sphjax folder, replaced with --force
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    mark(out, "comparison")
     stats = {}
     for label, scene in scenes.items():
         for note in scene.notes:
             print(note)
         print(f"[{label} {args.without}] {scene.n_particles} particles, dt = {scene.dt:.4g} s, "
               f"{scene.n_frames * scene.steps_per_frame} steps")
-        result, code = _run_into(scene, out / f"{label}_{args.without}", progress=not args.no_progress)
+        run_dir = out / f"{label}_{args.without}"
+        folder = RunFolder(run_dir)
+        folder.create(_config_text(scene.config))
+        result, code = _run_into(scene, folder, progress=not args.no_progress)
         print(result.summary())
         if code:
             return code
-        run_dir = out / f"{label}_{args.without}"
         shore = impulse.shore_name(scene)
         impulse_heatmap(run_dir, shore)
         for field in ("pressure", "velocity", "neighbour_count"):
@@ -208,6 +306,25 @@ def cmd_list(args) -> int:
 CACHED_COMMANDS = ("run", "compare", "optimize")
 
 
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is below 1")
+    return value
+
+
+def _size_options(p):
+    p.add_argument("--max-particles", type=_positive_int, default=None, metavar="N",
+                   help=f"refuse scenes of more particles (default {MAX_PARTICLES:,})")
+    p.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+                   help=f"refuse runs of more steps (default {MAX_STEPS:,})")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run whatever the particle count, step count and free memory")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="sphjax", description="Differentiable SPH in JAX",
@@ -220,8 +337,12 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set solver.dt_factor=0.2 (repeatable)")
     p.add_argument("--out", help="run directory (default: output.dir or runs/<name>)")
-    p.add_argument("--force", action="store_true", help="replace an existing run directory")
+    p.add_argument("--force", action="store_true", help="replace an existing run directory (one sphjax wrote)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted run from its last checkpoint")
+    p.add_argument("--checkpoint-every", type=_positive_int, default=1, metavar="N",
+                   help="checkpoint the run every N chunks of frames (default 1: every chunk)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _size_options(p)
     p.set_defaults(func=cmd_run)
     q = sub.add_parser("plot", help="draw a field of a finished run")
     q.add_argument("run_dir")
@@ -240,6 +361,7 @@ def main(argv=None) -> int:
     o.add_argument("--force", action="store_true", help="replace an existing study directory")
     o.add_argument("--iterations", type=int, default=None, help="override the number of iterations")
     o.add_argument("--no-progress", action="store_true", help="print a line per iteration instead of a bar")
+    _size_options(o)
     o.set_defaults(func=cmd_optimize)
     c = sub.add_parser("compare", help="run a scene with and without a structure and compare shore impulse")
     c.add_argument("config", help="scene YAML file or bundled scene name (must list the impulse effect)")
@@ -248,6 +370,7 @@ def main(argv=None) -> int:
     c.add_argument("--out", help="output directory (default runs/compare_<name>)")
     c.add_argument("--force", action="store_true", help="replace an existing output directory")
     c.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    _size_options(c)
     c.set_defaults(func=cmd_compare)
     b = sub.add_parser("bench", help="forward particle-steps per second (sphjax bench --help)")
     b.add_argument("extra", nargs=argparse.REMAINDER, help="options passed to the benchmark")
@@ -263,7 +386,11 @@ def main(argv=None) -> int:
     if args.command in CACHED_COMMANDS:
         from sphjax.xla import enable_compilation_cache
         enable_compilation_cache()
-    return args.func(args)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:             # before a run started (a run handles its own interrupt)
+        print("interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ class Outcome:
         the last good one if the run stopped.
       state, nbrs, records: the last good state, neighbour list and observers' records.
       error: why the run stopped early, or None.
+      interrupted: the run was interrupted (Ctrl-C or SIGTERM); ``state`` is the last good one.
       stats: ``steps`` run, ``wall_time`` (s, compiled calls that were kept),
         ``compile_time`` (s), ``reallocations``, ``reallocated_at`` (simulated times, s),
         ``rebuilds`` and ``pair_capacity`` of the last neighbour list.
@@ -39,6 +40,7 @@ class Outcome:
     records: dict
     error: str | None
     stats: dict
+    interrupted: bool = False
 
 
 @dataclasses.dataclass
@@ -84,8 +86,8 @@ class Driver:
       max_reallocations: give up (an error, or :class:`NeighbourOverflow` from
         :meth:`advance`) after this many re-allocations.
       progress: show a progress bar (simulated time, steps/s, ETA).
-      on_frames: called on the host after every good chunk with (frames, state, records):
-        its frames as host arrays and the state and records after it.
+      on_frames: called on the host after every good chunk with (frames, state, nbrs, records,
+        frames done): its frames as host arrays, the carry after it and the frame count.
       record_frames: a call returns the frame records (``Simulation.frame_record``); without,
         only each frame's time and status (what a benchmark times: the steps alone).
     """
@@ -157,49 +159,59 @@ class Driver:
         rec = self.sim.jit(self.sim.frame_record)(self.params, state, nbrs)
         return {k: np.asarray(v)[None] for k, v in rec.items()}
 
-    def run(self, state, nbrs, records, n_frames: int, chunk: int | None = None, start_frame: int = 0) -> Outcome:
+    def run(self, state, nbrs, records, n_frames: int, chunk: int | None = None, start_frame: int = 0,
+            frames: list | None = None) -> Outcome:
         """Advance ``n_frames`` frames in chunks of ``chunk`` (default ``solver.chunk_frames``,
         made a divisor of the frame count by :func:`even_chunk`), stopping at the first
-        frame whose status is bad (it is not kept)."""
+        frame whose status is bad (it is not kept).
+
+        ``start_frame``: frames already run (a resumed run), and ``frames`` their host frame
+        records (default: the frame record of ``state``).  An interrupt (Ctrl-C, or a SIGTERM
+        turned into one) stops the run after the chunk in progress is dropped:
+        ``Outcome.interrupted`` is set and the outcome holds the last good state."""
         scene = self.sim.scene
-        frames = [self.initial_frame(state, nbrs)]
-        chunk = even_chunk(n_frames, chunk or scene.config.solver.chunk_frames)
-        wall, error, done = 0.0, None, 0
-        with _progress(self.progress, (start_frame + n_frames) * scene.config.solver.frame_interval) as bar:
-            task = bar.add_task("run", total=start_frame + n_frames, completed=start_frame,
-                                sim_time=float(state.time), rate=0.0)
-            while done < n_frames:
-                k = min(chunk, n_frames - done)
-                try:
-                    step = self.advance(state, nbrs, records, k)
-                except NeighbourOverflow as e:
-                    error = str(e)
-                    break
-                wall += step.wall
-                fr = {name: np.asarray(v) for name, v in step.frames.items()}
-                bad = np.nonzero(fr["status"])[0]
-                if bad.size:
-                    first = int(bad[0])
-                    frames.append({name: v[:first] for name, v in fr.items()})
-                    new = step.state
-                    kept = float(np.concatenate([f["time"] for f in frames])[-1])
-                    error = (f"unstable at step {int(new.bad_step)} (t = {int(new.bad_step) * scene.dt:.5g} s): "
-                             f"{Status.describe(int(new.bad_status))}; first bad particle {int(new.bad_particle)}; "
-                             f"output keeps frames up to t = {kept:.5g} s")
-                    done += first
-                    break
-                frames.append(fr)
-                state, nbrs, records = step.state, step.nbrs, step.records
-                done += k
-                if self.on_frames is not None:
-                    self.on_frames(fr, state, records)
-                bar.update(task, completed=start_frame + done, sim_time=float(state.time),
-                           rate=done * scene.steps_per_frame / max(wall, 1e-9))
+        frames = list(frames) if frames is not None else [self.initial_frame(state, nbrs)]
+        total = start_frame + n_frames
+        chunk = even_chunk(total, chunk or scene.config.solver.chunk_frames)
+        wall, error, done, interrupted = 0.0, None, 0, False
+        with _progress(self.progress, total * scene.config.solver.frame_interval) as bar:
+            task = bar.add_task("run", total=total, completed=start_frame, sim_time=float(state.time), rate=0.0)
+            try:
+                while done < n_frames:
+                    k = min(chunk, n_frames - done)
+                    try:
+                        step = self.advance(state, nbrs, records, k)
+                    except NeighbourOverflow as e:
+                        error = str(e)
+                        break
+                    wall += step.wall
+                    fr = {name: np.asarray(v) for name, v in step.frames.items()}
+                    bad = np.nonzero(fr["status"])[0]
+                    if bad.size:
+                        first = int(bad[0])
+                        frames.append({name: v[:first] for name, v in fr.items()})
+                        new = step.state
+                        kept = float(np.concatenate([f["time"] for f in frames])[-1])
+                        error = (f"unstable at step {int(new.bad_step)} (t = {int(new.bad_step) * scene.dt:.5g} s): "
+                                 f"{Status.describe(int(new.bad_status))}; first bad particle "
+                                 f"{int(new.bad_particle)}; output keeps frames up to t = {kept:.5g} s")
+                        done += first
+                        break
+                    frames.append(fr)
+                    state, nbrs, records = step.state, step.nbrs, step.records
+                    done += k
+                    if self.on_frames is not None:
+                        self.on_frames(fr, state, nbrs, records, start_frame + done)
+                    bar.update(task, completed=start_frame + done, sim_time=float(state.time),
+                               rate=done * scene.steps_per_frame / max(wall, 1e-9))
+            except KeyboardInterrupt:
+                interrupted = True
         out = {name: np.concatenate([f[name] for f in frames]) for name in frames[0]}
         stats = {"steps": done * scene.steps_per_frame, "wall_time": wall, "compile_time": self.compile_time,
                  "rebuilds": int(nbrs.rebuilds), "reallocations": self.reallocations,
-                 "reallocated_at": list(self.reallocated_at), "pair_capacity": nbrs.capacity}
-        return Outcome(out, state, nbrs, records, error, stats)
+                 "reallocated_at": list(self.reallocated_at), "pair_capacity": nbrs.capacity,
+                 "capacity_factor": self.capacity, "frames_done": start_frame + done}
+        return Outcome(out, state, nbrs, records, error, stats, interrupted)
 
 
 def _progress(enabled, total_time):

@@ -105,6 +105,7 @@ class RunFolder:
         self.every = max(int(every), 1)
         self.frames_dir = self.path / "frames"
         self._since = 0
+        self.stored = -1                 # the highest frame count whose frames are stored
 
     # ------------------------------------------------------------ writing
     def create(self, config_text: str) -> None:
@@ -121,6 +122,7 @@ class RunFolder:
     def add_frames(self, first: int, frames: dict) -> None:
         """Store the host frame records (leading time axis) of frames ``first``, ``first + 1``, ..."""
         atomic_savez(self.frames_dir / f"{first:08d}.npz", **frames)
+        self.stored = first + len(frames["time"]) - 1
 
     def checkpoint(self, done: int, state, nbrs, records, capacity: float, force: bool = False) -> bool:
         """Save the carry after ``done`` frames, every ``every`` frames (or now with ``force``).
@@ -153,6 +155,7 @@ class RunFolder:
         nbrs = nbrs.replace(candidate_capacity=cap_c)
         treedef = jax.tree.structure((state, nbrs, records))
         state, nbrs, records = jax.tree.unflatten(treedef, [jnp.asarray(a) for a in leaves])
+        self.stored = done
         return done, state, nbrs, records, capacity
 
     def frames(self, upto: int) -> list[dict]:

@@ -26,6 +26,7 @@ class Result:
       error: diagnostic text if the run stopped early, else None.
       observations: observer name -> its record at the last good state (numpy arrays);
         empty if the scene lists no observer.
+      interrupted: Ctrl-C or SIGTERM stopped the run (``error`` is then "interrupted").
     """
 
     scene: Scene
@@ -33,6 +34,7 @@ class Result:
     stats: dict
     error: str | None = None
     observations: dict = dataclasses.field(default_factory=dict)
+    interrupted: bool = False
 
     @property
     def records(self) -> dict:
@@ -81,7 +83,7 @@ class Result:
 
 
 def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_reallocations: int = 5,
-        capacity_factor: float | None = None) -> Result:
+        capacity_factor: float | None = None, folder=None, resume: bool = False) -> Result:
     """Run a scene to its end time.
 
     Args:
@@ -92,19 +94,42 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
       max_reallocations: give up after this many neighbour-list re-allocations.
       capacity_factor: initial neighbour-buffer head-room (default: the config's);
         a tight value forces re-allocations.
+      folder: a :class:`sphjax.rundir.RunFolder` to stream the frames into and checkpoint the
+        run in (every ``folder.every`` chunks and when it is interrupted).
+      resume: continue the run checkpointed in ``folder``.
 
     Returns:
-      Result with frames at t = 0, frame_interval, ..., t_end.
+      Result with frames at t = 0, frame_interval, ..., t_end (or up to the last good one,
+      ``error`` saying why; ``interrupted`` if Ctrl-C or SIGTERM stopped it).
     """
     sim = build(scene)
     params, state, nbrs = sim.init(capacity_factor=capacity_factor)
+    records = sim.init_records()
+    start, frames = 0, None
+    if resume:
+        start, state, nbrs, records, capacity_factor = folder.load_checkpoint(state, nbrs, records)
+        frames = folder.frames(upto=start + 1)
+
+    def stream(fr, st, nb, rec, done):
+        folder.add_frames(done - len(fr["time"]) + 1, fr)
+        folder.checkpoint(done, st, nb, rec, driver.capacity)
+
     driver = Driver(sim, params, capacity_factor=capacity_factor, max_reallocations=max_reallocations,
-                    progress=progress)
-    out = driver.run(state, nbrs, sim.init_records(), scene.n_frames)
+                    progress=progress, on_frames=stream if folder is not None else None)
+    if frames is None:
+        frames = [driver.initial_frame(state, nbrs)]
+        if folder is not None:
+            folder.add_frames(0, frames[0])
+            folder.checkpoint(0, state, nbrs, records, driver.capacity, force=True)
+    out = driver.run(state, nbrs, records, scene.n_frames - start, start_frame=start, frames=frames)
+    if out.interrupted and folder is not None and folder.stored == out.stats["frames_done"]:
+        folder.checkpoint(out.stats["frames_done"], out.state, out.nbrs, out.records, driver.capacity, force=True)
     stats = dict(out.stats)
     stats["particle_steps_per_s"] = stats["steps"] * scene.n_particles / max(stats["wall_time"], 1e-12)
     observations = {name: {k: np.asarray(v) for k, v in rec.items()} for name, rec in out.records.items()}
-    result = Result(scene=scene, frames=out.frames, stats=stats, error=out.error, observations=observations)
+    error = out.error or ("interrupted" if out.interrupted else None)
+    result = Result(scene=scene, frames=out.frames, stats=stats, error=error, observations=observations,
+                    interrupted=out.interrupted)
     if out.error and raise_on_error:
         raise SimulationUnstable(out.error, result)
     return result

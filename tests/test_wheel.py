@@ -49,18 +49,22 @@ def test_the_installed_package_is_the_wheel_and_ships_its_scenes(installed):
     assert listing.returncode == 0 and "dam_break_2d" in listing.stdout and "breakwater_design_2d" in listing.stdout
 
 
-def test_run_and_compare_bundled_scenes_by_name_from_an_empty_folder(installed):
+def test_run_bundled_scenes_by_name_from_an_empty_folder(installed):
     _, work = installed
     r = _sphjax(installed, "run", "dam_break_2d", "--no-progress", "--set", "particles.spacing=0.006",
                 "--set", "solver.t_end=0.01")
     assert r.returncode == 0, r.stderr
     assert (work / "runs" / "dam_break_2d" / "result.nc").is_file()
-    # the main job's command on a coarse, short version of the bundled bay (mesh coast from package data)
-    r = _sphjax(installed, "compare", "tsunami_coast_3d", "--without", "breakwater", "--no-progress",
-                "--out", "runs/demo", "--set", "particles.spacing=0.03", "--set", "solver.t_end=0.02",
-                "--set", "solver.frame_interval=0.01")
+    # the main job's scene, coarse and short: the bay's mesh coast is package data
+    r = _sphjax(installed, "run", "tsunami_coast_3d", "--no-progress", "--out", "runs/demo",
+                "--set", "particles.spacing=0.03", "--set", "solver.t_end=0.02", "--set", "solver.frame_interval=0.01")
     assert r.returncode == 0, r.stderr
-    assert (work / "runs" / "demo" / "comparison.txt").is_file()
+    assert (work / "runs" / "demo" / "impulse.nc").is_file()
+    # the main job's command, with and without a breakwater, on the 2D flume (coarse, short)
+    r = _sphjax(installed, "compare", "breakwater_flume_2d", "--without", "breakwater", "--no-progress",
+                "--out", "runs/compare", "--set", "particles.spacing=0.04", "--set", "solver.t_end=0.1")
+    assert r.returncode == 0, r.stderr
+    assert (work / "runs" / "compare" / "comparison.txt").is_file()
 
 
 def test_optimize_and_bench_from_an_empty_folder(installed):

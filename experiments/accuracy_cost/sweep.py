@@ -268,7 +268,7 @@ def scene_for(spec: RunSpec):
     raw = SETTINGS[spec.setting].apply(copy.deepcopy(CASES[spec.case].raw_fn(spec.resolution)))
     if raw is None:
         return None
-    raw["name"] = f"{spec.case}_{spec.setting}_{spec.resolution}"
+    raw["name"] = f"{spec.case}_{spec.setting}_{spec.resolution}".replace("=", "-")
     return build_scene(parse_config(raw, source=raw["name"]))
 
 

@@ -2,6 +2,7 @@
 frozen object, checked for consistency (lengths against ``dim``, effects against sections)."""
 from __future__ import annotations
 
+import re
 from typing import Literal, Optional
 
 from pydantic import Field, field_validator, model_validator
@@ -49,6 +50,15 @@ class SceneConfig(Model):
     @classmethod
     def _known_effects(cls, v):
         return check_effects(v)
+
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, v):
+        """The name is the default run folder (runs/<name>): a plain folder name."""
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,199}", v):
+            raise ValueError("the name must be a plain folder name: letters, digits, '.', '_' and '-', "
+                             "starting with a letter or digit (it names the run's folder runs/<name>)")
+        return v
 
     @model_validator(mode="after")
     def _consistency(self):
