@@ -17,12 +17,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
+import sys
 from pathlib import Path
 
 import jax
+
+from sphjax.errors import ConfigError
 
 DEFAULT_CASES = "2d:5000,2d:20000,2d:80000,3d:50000"
 QUICK_CASES = "2d:5000,2d:20000"
@@ -153,16 +157,43 @@ def environment() -> str:
             f"load average {os.getloadavg()[0]:.1f}, XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
 
 
-def parse_cases(text: str) -> list[tuple[int, int]]:
-    """'2d:20000,3d:50k' -> [(2, 20000), (3, 50000)]."""
+#: the largest case bench builds without --allow-large
+MAX_CASE_PARTICLES = 20_000_000
+
+
+def parse_cases(text: str, max_particles: int | None = MAX_CASE_PARTICLES) -> list[tuple[int, int]]:
+    """'2d:20000,3d:50k' -> [(2, 20000), (3, 50000)]; ConfigError naming the case otherwise
+    (a size below 100 particles or above ``max_particles``)."""
+    if not text.strip():
+        raise ConfigError("--cases is empty: give comma-separated DIM:PARTICLES, e.g. 2d:20000,3d:50k")
     out = []
     for item in text.split(","):
         dim, _, size = item.strip().lower().partition(":")
+        usage = f"--cases: case {item.strip()!r}: use 2d:N or 3d:N, e.g. 2d:20000 or 3d:50k"
         if dim not in ("2d", "3d") or not size:
-            raise argparse.ArgumentTypeError(f"case {item!r}: use 2d:N or 3d:N, e.g. 2d:20000 or 3d:50k")
+            raise ConfigError(usage)
         mult = 1000 if size.endswith("k") else 1
-        out.append((int(dim[0]), int(float(size.rstrip("k")) * mult)))
+        try:
+            n = float(size.removesuffix("k")) * mult
+        except ValueError:
+            raise ConfigError(f"{usage} ({size!r} is not a number)") from None
+        if not math.isfinite(n) or n < 100:
+            raise ConfigError(f"--cases: case {item.strip()!r}: the particle count must be at least 100")
+        if max_particles is not None and n > max_particles:
+            raise ConfigError(f"--cases: case {item.strip()!r} asks for {n:,.0f} particles, above the limit "
+                              f"{max_particles:,} (--allow-large to build it anyway)")
+        out.append((int(dim[0]), int(n)))
     return out
+
+
+def _at_least_one(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is below 1")
+    return value
 
 
 def main(argv=None) -> int:
@@ -171,8 +202,11 @@ def main(argv=None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--cases", default=None,
                    help=f"comma-separated DIM:PARTICLES (default {DEFAULT_CASES}; with --quick {QUICK_CASES})")
-    p.add_argument("--repeats", type=int, default=None, help="timed calls per case (default 5, quick 3)")
-    p.add_argument("--steps", type=int, default=None, help="steps per timed call (default ~2 M particle-steps)")
+    p.add_argument("--repeats", type=_at_least_one, default=None, help="timed calls per case (default 5, quick 3)")
+    p.add_argument("--steps", type=_at_least_one, default=None,
+                   help="steps per timed call (default ~2 M particle-steps)")
+    p.add_argument("--allow-large", action="store_true",
+                   help=f"build cases above {MAX_CASE_PARTICLES:,} particles")
     p.add_argument("--quick", action="store_true", help="small cases, fewer steps and repeats")
     p.add_argument("--dtype", default="float32", choices=["float32", "float64"])
     p.add_argument("--initial-speed", type=float, default=None,
@@ -183,13 +217,21 @@ def main(argv=None) -> int:
     args = p.parse_args(list(argv) if argv is not None else None)
     if args.dtype == "float64":
         jax.config.update("jax_enable_x64", True)
-    cases = parse_cases(args.cases or (QUICK_CASES if args.quick else DEFAULT_CASES))
+    try:
+        cases = parse_cases(args.cases if args.cases is not None else (QUICK_CASES if args.quick else DEFAULT_CASES),
+                            None if args.allow_large else MAX_CASE_PARTICLES)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     print(f"sphjax bench: {environment()}")
     rows, failed = [], []
     for dim, n in cases:
         try:
             rows.append(bench_case(dim, n, repeats, args.steps, args.quick, args.dtype, args.initial_speed, args.set))
+        except ConfigError as e:               # a bad --set: nothing was timed
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         except RuntimeError as e:              # an unstable or overflowing case: report, go on
             print(f"  -> failed: {e}")
             failed.append(f"{dim}D, ~{n} particles: {e}")

@@ -1,4 +1,4 @@
-"""Command line: ``sphjax run``, ``compare``, ``optimize``, ``plot``, ``bench`` and ``list``.
+"""Command line: ``sphjax run``, ``compare``, ``optimize``, ``plot``, ``export``, ``bench`` and ``list``.
 
 A CONFIG is a YAML file or the name of a bundled scene or design study (``sphjax list``)."""
 from __future__ import annotations
@@ -55,7 +55,7 @@ def cmd_run(args) -> int:
             if diff:
                 raise ConfigError(f"--resume {str(out)!r}: {args.config} (with --set) differs from the run's "
                                   f"config.yaml at {', '.join(diff[:5])}; resume with the run's own config")
-        scene = build_scene(conf)
+        scene = build_scene(conf, max_nodes=_max_nodes(args))
         check_size(scene, args)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -81,6 +81,13 @@ MAX_STEPS = 10_000_000
 BYTES_PER_PARTICLE = {2: 2_000, 3: 12_000}      # host + device memory of a run, measured order of magnitude
 
 
+def _max_nodes(args) -> int | None:
+    """The lattice-node limit of scene building: 10 x the particle limit (None with --allow-large)."""
+    if getattr(args, "allow_large", False):
+        return None
+    return 10 * (getattr(args, "max_particles", None) or MAX_PARTICLES)
+
+
 def check_size(scene, args) -> None:
     """Refuse a run too large for this machine before anything is allocated: more particles or
     steps than the limits (``--max-particles``, ``--max-steps``), or more memory than is free;
@@ -95,7 +102,15 @@ def check_size(scene, args) -> None:
         raise ConfigError(f"particles.spacing = {scene.spacing:g} m gives {n:,} particles, above the limit "
                           f"{max_n:,} (--max-particles N or --allow-large to run it anyway)")
     if steps > max_steps:
-        raise ConfigError(f"{steps:,} steps (dt = {scene.dt:.3g} s to t_end = {scene.config.solver.t_end:g} s) "
+        conf = scene.config
+        why = ""
+        if "viscosity.laminar" in conf.effects and conf.material.viscosity > 0:
+            from sphjax.integrate import VISCOUS_MAX
+            viscous = VISCOUS_MAX * scene.smoothing_length ** 2 / conf.material.viscosity
+            if viscous <= scene.dt_limit * (1 + 1e-9):
+                why = (f", set by the viscous limit {VISCOUS_MAX:g} h^2 / nu of material.viscosity = "
+                       f"{conf.material.viscosity:g} m^2/s")
+        raise ConfigError(f"{steps:,} steps (dt = {scene.dt:.3g} s{why}, to solver.t_end = {conf.solver.t_end:g} s) "
                           f"is above the limit {max_steps:,} (--max-steps N or --allow-large to run it anyway)")
     need = n * BYTES_PER_PARTICLE[scene.dim]
     free = _free_memory()
@@ -131,6 +146,21 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from sphjax.config import ConfigError
+    from sphjax.post.vtk import export_vtk
+    try:
+        fields = None if args.fields is None else args.fields.split(",")
+        done = export_vtk(args.run_dir, args.out, force=args.force, every=args.every, fields=fields)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for note in done.notes:
+        print(note)
+    print(f"wrote {done.pvd} ({len(done.frames)} frames) and {len(done.solids)} solid surface(s) in {done.folder}")
+    return 0
+
+
 def cmd_optimize(args) -> int:
     from sphjax import design
     from sphjax.config import ConfigError
@@ -138,7 +168,7 @@ def cmd_optimize(args) -> int:
     try:
         if args.iterations is not None and args.iterations < 1:
             raise ConfigError(f"--iterations {args.iterations}: give at least 1")
-        study = design.load_study(args.config, args.set)
+        study = design.load_study(args.config, args.set, max_nodes=_max_nodes(args))
         design.make_optimizer(study.config.optimizer)          # a misspelt optimiser is bad input
         target = Path(args.out) if args.out is not None and args.out.strip() else (
             args.out if args.out is not None else Path(f"runs/design_{study.path.stem}"))
@@ -234,7 +264,8 @@ def cmd_compare(args) -> int:
         out = check_out(target, force=args.force, kind="comparison")
         raw = conf.model_dump(mode="json")
         raw["solids"] = [s for s in raw["solids"] if s["name"] != args.without]
-        scenes = {"with": build_scene(conf), "without": build_scene(parse_config(raw))}
+        scenes = {"with": build_scene(conf, max_nodes=_max_nodes(args)),
+                  "without": build_scene(parse_config(raw), max_nodes=_max_nodes(args))}
         for scene in scenes.values():
             check_size(scene, args)
     except ConfigError as e:
@@ -353,6 +384,14 @@ def main(argv=None) -> int:
     q.add_argument("--animate", action="store_true", help="write a GIF (or --out x.mp4) of the whole run")
     q.add_argument("--out", default=None, help="output file")
     q.set_defaults(func=cmd_plot)
+    e = sub.add_parser("export", help="write a finished run as VTK files for ParaView")
+    e.add_argument("run_dir")
+    e.add_argument("--format", default="vtk", choices=["vtk"], help="output format (only vtk for now)")
+    e.add_argument("--out", default=None, help="export folder (default RUN_DIR/vtk)")
+    e.add_argument("--force", action="store_true", help="replace an earlier export in that folder")
+    e.add_argument("--every", type=_positive_int, default=1, metavar="N", help="export every N-th frame")
+    e.add_argument("--fields", default=None, metavar="A,B", help="particle fields to write (default: all)")
+    e.set_defaults(func=cmd_export)
     o = sub.add_parser("optimize", help="run a gradient-based breakwater design study")
     o.add_argument("config", help="design YAML file, or the name of a bundled study (sphjax list)")
     o.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a design value")

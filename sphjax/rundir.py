@@ -27,7 +27,8 @@ def check_out(out: str | Path | None, force: bool = False, resume: bool = False,
     Raises ConfigError (naming the path) for an empty path, a path that is a file, a folder
     that exists (without ``force`` or ``resume``), a folder that exists and holds no sphjax
     marker (with ``force``: it is not sphjax's to replace), or a parent that cannot be
-    created or written.  Creates the parent folders.
+    created or written.  Creates nothing: the nearest existing ancestor must be a writable
+    folder (the folders below it are made when the run starts, see :meth:`RunFolder.create`).
     """
     if out is None or str(out).strip() == "":
         raise ConfigError("--out: the output folder is an empty path; give a folder name")
@@ -49,13 +50,13 @@ def check_out(out: str | Path | None, force: bool = False, resume: bool = False,
     elif resume:
         raise ConfigError(f"--resume {str(out)!r}: no such run folder")
     parent = out.resolve().parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ConfigError(f"--out {str(out)!r}: cannot create its parent folder {str(parent)!r}: "
-                          f"{e.strerror or e}") from None
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"--out {str(out)!r}: its parent folder {str(parent)!r} is not writable")
+    base = parent
+    while not base.exists():
+        base = base.parent
+    if not base.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: {str(base)!r} is a file, so the folder cannot be made below it")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {str(out)!r}: the folder {str(base)!r} is not writable")
     return out
 
 

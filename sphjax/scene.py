@@ -174,7 +174,12 @@ def resolution(conf: SceneConfig) -> _Resolution:
     return _Resolution(dx, h, kernels, float(max(kernels[q].support(h) for q in used)))
 
 
-def domain_and_coast(conf: SceneConfig, res: _Resolution):
+#: the most lattice nodes (the domain, or a coast's SDF grid, over the particle spacing) that
+#: build_scene samples; above it the scene is refused before anything is allocated
+MAX_NODES = 200_000_000
+
+
+def domain_and_coast(conf: SceneConfig, res: _Resolution, max_nodes: int | None = MAX_NODES):
     """The domain's corners (D,) m, the coast's sampled SDF (name -> grid) and notes.
 
     With a coast the SDF is sampled over the domain plus a margin of twice the cutoff; a
@@ -190,7 +195,7 @@ def domain_and_coast(conf: SceneConfig, res: _Resolution):
     dom = None if conf.domain is None else (conf.domain.lower, conf.domain.upper)
     grid, lower, upper = build_coast(conf.coast, dim, dx, padding=2.0 * res.cutoff, domain=dom,
                                      water_level=levels[0] if levels else None,
-                                     headroom=max(20 * dx, 3 * wave))
+                                     headroom=max(20 * dx, 3 * wave), max_nodes=max_nodes)
     notes = ()
     if dom is None:
         notes = (f"domain derived from the coast: lower {np.round(lower, 6).tolist()} m, "
@@ -419,6 +424,11 @@ def equation_of_state(conf: SceneConfig, flow_speeds) -> tuple[EquationOfState, 
     if e.sound_speed is None and max_speed is None:
         raise ConfigError("eos.max_speed: cannot derive the sound speed (no gravity and no initial flow); "
                           "give eos.max_speed or eos.sound_speed")
+    if e.sound_speed is not None and max_speed is not None and e.sound_speed < e.speed_factor * max_speed * (1 - 1e-9):
+        src = "eos.max_speed" if e.max_speed else "derived from the fluid, sqrt(2 g H) or its initial flow; eos.max_speed sets it"
+        raise ConfigError(f"eos.sound_speed = {e.sound_speed:g} m/s is below {e.speed_factor:g} x the maximum speed "
+                          f"{max_speed:.4g} m/s ({src}): weak compressibility needs c0 >= {e.speed_factor:g} v_max "
+                          f"(density errors ~ (v/c0)^2 under 1 %); raise eos.sound_speed")
     max_speed = max_speed or e.sound_speed / e.speed_factor
     c0 = e.sound_speed if e.sound_speed is not None else e.speed_factor * max_speed
     eos = EquationOfState(e.type, conf.material.rest_density, float(c0), e.gamma, e.background_pressure,
@@ -474,15 +484,22 @@ def wall_bodies(conf: SceneConfig, lower, upper, paddle, grids: dict) -> tuple:
     return tuple(walls)
 
 
-def build_scene(conf: SceneConfig) -> Scene:
+def build_scene(conf: SceneConfig, max_nodes: int | None = MAX_NODES) -> Scene:
     """Turn a validated config into a Scene: fill the fluid, derive h, c0, mass and dt.
+
+    ``max_nodes``: refuse a domain (or coast grid) of more lattice nodes than this at the
+    particle spacing, before allocating (None: no limit).
 
     Raises:
       ConfigError: fluid outside the domain or inside a solid, no particles, no
-        speed scale for c0, or a config dt above the stability limit.
+        speed scale for c0, a config dt above the stability limit, or a lattice above
+        ``max_nodes``.
     """
+    from sphjax.geometry.coast import check_nodes
     res = resolution(conf)
-    lower, upper, grids, notes = domain_and_coast(conf, res)
+    if conf.domain is not None:
+        check_nodes("the domain", conf.domain.lower, conf.domain.upper, res.spacing, max_nodes, "particles.spacing")
+    lower, upper, grids, notes = domain_and_coast(conf, res, max_nodes)
     paddle = paddle_motion(conf, lower, upper)
     fill = fill_fluid(conf, lower, upper, grids, paddle, res.spacing)
     eos, max_speed = equation_of_state(conf, fill.flow_speeds)

@@ -5,6 +5,7 @@ import copy
 import fcntl
 import os
 
+import jax
 import numpy as np
 
 import pytest
@@ -37,6 +38,24 @@ def pytest_configure(config):
     folder = sphjax.enable_compilation_cache(config.cache.mkdir("xla_compilation_cache"), COMPILATION_CACHE_BYTES)
     if folder is not None:      # the CLI runs that tests start as subprocesses use it too, not ~/.cache
         os.environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
+
+
+#: the process-wide JAX flags that tests or sphjax switch (sphjax.xla.enable_dtype turns x64 on
+#: for a float64 scene and never off; tests/test_design.py and tests/test_friction.py turn it on)
+JAX_FLAGS = ("jax_enable_x64", "jax_default_matmul_precision", "jax_debug_nans", "jax_debug_infs",
+             "jax_disable_jit", "jax_numpy_rank_promotion", "jax_numpy_dtype_promotion",
+             "jax_compilation_cache_dir", "jax_compilation_cache_max_size")
+
+
+@pytest.fixture(autouse=True)
+def restore_jax_flags():
+    """Every test starts from the flags the previous one started from, whatever it switched
+    (e.g. x64 on for a float64 scene), so that results do not depend on the test order."""
+    saved = {name: getattr(jax.config, name) for name in JAX_FLAGS}
+    yield saved
+    for name, value in saved.items():
+        if getattr(jax.config, name) != value:
+            jax.config.update(name, value)
 
 
 def dam_break_dict(spacing=0.004, effects=None, dim=2, t_end=0.02, frame=0.01, **over):

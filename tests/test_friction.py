@@ -20,9 +20,7 @@ NU = 1.0e-6
 
 @pytest.fixture(autouse=True)
 def x64():
-    jax.config.update("jax_enable_x64", True)
-    yield
-    jax.config.update("jax_enable_x64", False)
+    jax.config.update("jax_enable_x64", True)       # switched back after each test by conftest.restore_jax_flags
 
 
 def _bisect_log_law(u, y, nu, ks):

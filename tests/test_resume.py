@@ -134,23 +134,24 @@ def test_an_interrupted_run_exits_130_keeps_its_frames_and_resumes_bitwise(refer
         assert r.returncode == 2 and "nothing to resume" in r.stderr
 
 
-def test_force_replaces_only_what_sphjax_wrote(tmp_path):
-    """--force never deletes a folder that sphjax did not write, nor the working folder."""
+def test_force_replaces_only_what_sphjax_wrote(tmp_path, monkeypatch, capsys):
+    """--force never deletes a folder that sphjax did not write, nor the working folder; a sphjax
+    run folder is replaced.  (In-process: the refusals come before any JAX work.)"""
+    from sphjax.cli import main
     raw = dam_break_dict(spacing=0.008, t_end=0.01, frame=0.005)
     scene = tmp_path / "tiny.yaml"
     scene.write_text(yaml.safe_dump(raw))
     mine = tmp_path / "thesis"
     mine.mkdir()
     (mine / "thesis.tex").write_text("\\documentclass{article}")
+    monkeypatch.chdir(tmp_path)
     for out in (mine, Path(".")):
-        r = subprocess.run(_command("run", str(scene), "--out", str(out), "--force"), capture_output=True, text=True,
-                           cwd=tmp_path, timeout=300)
-        assert r.returncode == 2 and "did not write" in r.stderr and "Traceback" not in r.stderr
+        assert main(["run", str(scene), "--out", str(out), "--force"]) == 2
+        err = capsys.readouterr().err
+        assert "did not write" in err and "Traceback" not in err
     assert (mine / "thesis.tex").read_text() == "\\documentclass{article}"
     ours = tmp_path / "run"
     for _ in range(2):                                       # a sphjax run folder is replaced with --force
-        r = subprocess.run(_command("run", str(scene), "--out", str(ours), "--force", "--no-progress"),
-                           capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, r.stderr
+        assert main(["run", str(scene), "--out", str(ours), "--force", "--no-progress"]) == 0
     assert (ours / "result.nc").is_file() and (ours / ".sphjax-run").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "thesis", "tiny.yaml"]

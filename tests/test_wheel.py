@@ -55,11 +55,16 @@ def test_run_bundled_scenes_by_name_from_an_empty_folder(installed):
                 "--set", "solver.t_end=0.01")
     assert r.returncode == 0, r.stderr
     assert (work / "runs" / "dam_break_2d" / "result.nc").is_file()
-    # the main job's scene, coarse and short: the bay's mesh coast is package data
-    r = _sphjax(installed, "run", "tsunami_coast_3d", "--no-progress", "--out", "runs/demo",
-                "--set", "particles.spacing=0.03", "--set", "solver.t_end=0.02", "--set", "solver.frame_interval=0.01")
-    assert r.returncode == 0, r.stderr
-    assert (work / "runs" / "demo" / "impulse.nc").is_file()
+    # the main job's scene: its mesh coast is package data (built, not run: the compare below runs)
+    env, _ = installed
+    built = subprocess.run([sys.executable, "-c", "from sphjax.config import load_config; "
+                            "from sphjax.scene import build_scene; "
+                            "s = build_scene(load_config('tsunami_coast_3d', ['particles.spacing=0.05'])); "
+                            "print(s.n_particles, s.config.coast.mesh)"],
+                           env=env, cwd=work, capture_output=True, text=True, timeout=300)
+    assert built.returncode == 0, built.stderr
+    n, mesh = built.stdout.split()
+    assert int(n) > 100 and mesh.startswith(env["PYTHONPATH"]) and mesh.endswith("bay_coast.stl")
     # the main job's command, with and without a breakwater, on the 2D flume (coarse, short)
     r = _sphjax(installed, "compare", "breakwater_flume_2d", "--without", "breakwater", "--no-progress",
                 "--out", "runs/compare", "--set", "particles.spacing=0.04", "--set", "solver.t_end=0.1")

@@ -34,6 +34,7 @@ import copy
 import dataclasses
 import json
 import os
+import re
 import statistics
 import sys
 import time
@@ -420,9 +421,13 @@ def to_dataset(rows: list[dict], meta: dict | None = None):
     resolution are coordinates along it); units and meanings in attrs."""
     import xarray as xr
     n = len(rows)
-    coords = {"case": ("run", [r["case"] for r in rows]), "setting": ("run", [r["setting"] for r in rows]),
-              "resolution": ("run", np.array([r["resolution"] for r in rows], np.int32)),
-              "ladder": ("run", np.array([bool(r["ladder"]) for r in rows]))}
+    coords = {"case": ("run", [r["case"] for r in rows], {"long_name": "validation case"}),
+              "setting": ("run", [r["setting"] for r in rows], {"long_name": "setting of the scheme (see setting_* attrs)"}),
+              "resolution": ("run", np.array([r["resolution"] for r in rows], np.int32),
+                             {"units": "1", "long_name": "resolution (particles per the case's length, see resolution_* attrs)"}),
+              "ladder": ("run", np.array([bool(r["ladder"]) for r in rows]),         # int8 in the file
+                         {"long_name": "run on the case's resolution ladder", "flag_values": np.array([0, 1], np.int8),
+                          "flag_meanings": "off_ladder on_ladder"})}
     units = {"error": ("1", "error against the reference (the case's metric, see attrs)"),
              "wall_s": ("s", "wall time of the compiled rollout, median of repeats, compile excluded"),
              "cpu_s": ("s", "CPU time of this process during the timed calls, median (all threads)"),
@@ -448,13 +453,19 @@ def to_dataset(rows: list[dict], meta: dict | None = None):
     for key, (unit, long) in units.items():
         data[key] = ("run", np.array([float(r.get(key, np.nan)) for r in rows], float), {"units": unit,
                                                                                           "long_name": long})
-    data["dtype"] = ("run", np.array([r["dtype"] for r in rows], dtype=object))
-    data["message"] = ("run", np.array([r["message"] for r in rows], dtype=object))
+    data["dtype"] = ("run", np.array([r["dtype"] for r in rows], dtype=object),
+                     {"long_name": "floating-point type of the run"})
+    data["message"] = ("run", np.array([r["message"] for r in rows], dtype=object),
+                       {"long_name": "what went wrong, if anything"})
     ds = xr.Dataset(data, coords=coords)
-    ds["run"] = np.arange(n)
+    ds["run"] = ("run", np.arange(n, dtype=np.int32), {"units": "1", "long_name": "run index"})
+    from sphjax.post.io import cf_attrs
+    ds.attrs.update(cf_attrs("sphjax accuracy-cost sweep: error against cost for each choice of the scheme",
+                             "the validation cases of experiments/accuracy_cost (docs/accuracy-cost.md)"))
     ds.attrs.update({f"metric_{c.name}": c.metric for c in CASES.values()})
     ds.attrs.update({f"resolution_{c.name}": c.resolution_name for c in CASES.values()})
-    ds.attrs.update({f"setting_{s.name}": s.description for s in SETTINGS.values()})
+    # CF §2.3: attribute names of letters, digits and underscores ("dt_factor=0.4" -> "dt_factor_0_4")
+    ds.attrs.update({"setting_" + re.sub(r"\W", "_", s.name): s.description for s in SETTINGS.values()})
     ds.attrs["timing"] = ("wall_s: median over repeated calls of the AOT-compiled rollout from the same initial "
                           "state; compile_s: lower + compile; memory: XLA memory_analysis of the compiled rollout")
     ds.attrs.update({k: str(v) for k, v in (meta or {}).items()})

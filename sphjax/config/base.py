@@ -8,9 +8,10 @@ Vec = list[float]
 
 
 class Model(BaseModel):
-    """A frozen config section; unknown keys are errors that name their path."""
+    """A frozen config section; unknown keys are errors that name their path, and every
+    number must be finite (``inf`` and ``nan`` are refused where they are read)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 def check_len(path: str, vec, dim: int):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional, Union
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from sphjax.config.base import Model
 
@@ -74,6 +74,13 @@ class Solver(Model):
         "reverse-mode rematerialisation: nested (or true) checkpoints each frame and each step, "
         "frames only each frame, steps only each step, none (or false) nothing (Simulation.frame_fn)"))
     chunk_frames: int = Field(5, ge=1)
+
+    @model_validator(mode="after")
+    def _frames_fit(self):
+        if self.frame_interval > self.t_end * (1 + 1e-9):
+            raise ValueError(f"solver.frame_interval = {self.frame_interval:g} s is longer than solver.t_end = "
+                             f"{self.t_end:g} s: the run would save no frame before its end")
+        return self
 
     @field_validator("checkpoint")
     @classmethod

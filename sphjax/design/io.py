@@ -15,35 +15,83 @@ from sphjax.geometry.shapes import shape_of
 from sphjax.observers import impulse
 from sphjax.xla import jit as sim_jit
 
+# units of the shapes' SDF parameters (sphjax.geometry.shapes: "m, rad"); every other
+# parameter (center, base, radius, half_size, heights, ...) is a length in m
+PARAMETER_UNITS = {"slope": "1", "angle": "rad", "normal": "1"}
 
-def design_dataset(history: list[dict], conf):
-    """Per-iteration record as an xarray Dataset (``design.nc``)."""
+
+def _per(num: str, den: str) -> str:
+    """UDUNITS string of num / den for den in m, rad or 1."""
+    if den == "1":
+        return num
+    return f"{den}-1" if num == "1" else f"{num} {den}-1"
+
+
+def design_dataset(history: list[dict], conf, scene=None):
+    """Per-iteration record as an xarray Dataset (``design.nc``), with CF attributes.
+
+    Args:
+      history: one dict per iteration (see :func:`sphjax.design.study.run_study`).
+      conf: the study's :class:`~sphjax.design.config.DesignConfig`.
+      scene: the study's scene, for the units of the material (m2 in 2D, m3 in 3D) and the
+        title; without it the material's units are not known and it has a long_name only.
+    """
     import xarray as xr
-    it = np.arange(len(history))
+
+    from sphjax.post.io import cf_attrs, status_attrs
+    it = np.arange(len(history), dtype=np.int32)
+    loss_units = "1" if conf.loss.normalise else "N s"    # the impulse part over the initial design's
+    mat_units = {} if scene is None else {"units": f"m{scene.dim}"}
     data = {
-        "loss": ("iteration", [h["loss"] for h in history], {"long_name": "objective (impulse part + material + penalty)"}),
+        "loss": ("iteration", [h["loss"] for h in history],
+                 {"units": loss_units, "long_name": "objective (impulse part + material + penalty)"}),
         "impulse": ("iteration", [h["impulse"] for h in history], {"units": "N s", "long_name": "shore impulse"}),
-        "loss_impulse": ("iteration", [h["parts"]["impulse"] for h in history]),
-        "loss_material": ("iteration", [h["parts"]["material"] for h in history]),
-        "loss_penalty": ("iteration", [h["parts"]["penalty"] for h in history]),
-        "material": ("iteration", [h["material"] for h in history], {"long_name": "section area (2D, m2) or volume (3D, m3)"}),
-        "grad_norm": ("iteration", [h["grad_norm"] for h in history]),
-        "wall_time": ("iteration", [h["wall_time"] for h in history], {"units": "s"}),
-        "status": ("iteration", [h["status"] for h in history]),
-        "fd_dropped": ("iteration", [h.get("fd_dropped", 0) for h in history],
-                       {"long_name": "finite-difference points left out (their rollouts went bad)"}),
+        "loss_impulse": ("iteration", [h["parts"]["impulse"] for h in history],
+                         {"units": loss_units, "long_name": "impulse part of the objective"}),
+        "loss_material": ("iteration", [h["parts"]["material"] for h in history],
+                          {"units": loss_units, "long_name": "material part of the objective (material_weight x material)"}),
+        "loss_penalty": ("iteration", [h["parts"]["penalty"] for h in history],
+                         {"units": loss_units, "long_name": "constraint-penalty part of the objective"}),
+        "material": ("iteration", [h["material"] for h in history],
+                     {**mat_units, "long_name": "section area (2D, m2) or volume (3D, m3)"}),
+        "wall_time": ("iteration", [h["wall_time"] for h in history],
+                      {"units": "s", "long_name": "wall time of the iteration"}),
+        "status": ("iteration", np.asarray([h["status"] for h in history], np.int32),
+                   status_attrs("status bitmask of the iteration's rollout (0 = ok)")),
+        "fd_dropped": ("iteration", np.asarray([h.get("fd_dropped", 0) for h in history], np.int32),
+                       {"units": "1", "long_name": "finite-difference points left out (their rollouts went bad)"}),
     }
-    ds = xr.Dataset({k: xr.Variable(*v) for k, v in data.items()}, coords={"iteration": it})
+    var_units = {k: PARAMETER_UNITS.get(k, "m") for k in conf.variables}
+    common = set(var_units.values())
+    grad_units = _per(loss_units, common.pop()) if len(common) == 1 else None
+    data["grad_norm"] = ("iteration", [h["grad_norm"] for h in history],
+                         {"units": grad_units or "1", "long_name": "norm of the objective's gradient over the variables"
+                          + ("" if grad_units else " (of different units: a number, not a physical quantity)")})
+    ds = xr.Dataset({k: xr.Variable(*v) for k, v in data.items()}, coords={
+        "iteration": ("iteration", it, {"units": "1", "long_name": "optimiser iteration (0: the initial design)"})})
     for k in conf.variables:
         vals = np.stack([np.atleast_1d(h["params"][k]) for h in history])
         grads = np.stack([np.atleast_1d(h["grad"][k]) for h in history])
         dim = f"{k}_component"
-        ds[f"param_{k}"] = xr.Variable(("iteration", dim), vals)
-        ds[f"grad_{k}"] = xr.Variable(("iteration", dim), grads)
+        ds[f"param_{k}"] = xr.Variable(("iteration", dim), vals, {
+            "units": var_units[k], "long_name": f"design variable {k} of {conf.structure} (SDF parameter)"})
+        ds[f"grad_{k}"] = xr.Variable(("iteration", dim), grads, {
+            "units": _per(loss_units, var_units[k]), "long_name": f"gradient of the objective with respect to {k}"})
     for k in history[0]["constraints"]:
+        # in physical units: the budget in the material's, a bound in its variable's, the rest in m
+        if k == "budget":
+            units = mat_units
+        elif k.startswith("bounds."):
+            units = {"units": var_units.get(k[len("bounds."):], "m")}
+        else:
+            units = {"units": "m"}
         ds[f"constraint_{k.replace('.', '_')}"] = xr.Variable(
             ("iteration",), [h["constraints"][k] for h in history],
-            {"long_name": f"constraint {k} (<= 0 satisfied; the margin to binding)"})
+            {**units, "long_name": f"constraint {k} (<= 0 satisfied; the margin to binding)"})
+    ds.attrs.update(cf_attrs(f"sphjax design study of {conf.structure}"
+                             + ("" if scene is None else f" in scene {scene.name}"),
+                             "gradient-based breakwater design on weakly compressible SPH rollouts "
+                             "(docs/design-gradients.md)"))
     ds.attrs["design_config"] = json.dumps(conf.model_dump(mode="json"))
     return ds
 

@@ -10,11 +10,12 @@ import numpy as np
 from pydantic import ValidationError
 
 from sphjax.config import apply_overrides, config_path, format_error, load_config, read_yaml
+from sphjax.data import CONFIG_DIR
 from sphjax.design.config import DesignConfig
 from sphjax.errors import ConfigError
 from sphjax.geometry.shapes import shape_of
 from sphjax.observers import impulse
-from sphjax.scene import Scene, build_scene, solid_sdf_np
+from sphjax.scene import MAX_NODES, Scene, build_scene, solid_sdf_np
 
 
 @dataclasses.dataclass
@@ -42,7 +43,7 @@ def structure_shape(scene, name: str):
     return shape_of(next(b for b in scene.walls if b.name == name).kind)
 
 
-def load_study(path, overrides: list[str] | None = None) -> Study:
+def load_study(path, overrides: list[str] | None = None, max_nodes: int | None = MAX_NODES) -> Study:
     """Read a design YAML (or a bundled study by name), load its scene (relative to it) and
     check the names it uses.
 
@@ -50,7 +51,11 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
     config sets it (the wall terms over the body axis: the same maths, reverse mode faster;
     docs/walls.md); ``Study.scene_raw`` (the best design's config) stays as written."""
     path = config_path(path, "design file")
-    raw = apply_overrides(read_yaml(path, "design file"), overrides or [])
+    raw = read_yaml(path, "design file")
+    if "scene" not in raw and ("dim" in raw or "fluid" in raw):
+        raise ConfigError(f"{str(path)!r} is a scene, not a design study (it names no scene: to run it, "
+                          f"sphjax run {path.stem if path.parent == CONFIG_DIR else path})")
+    raw = apply_overrides(raw, overrides or [])
     try:
         conf = DesignConfig.model_validate(raw)
     except ValidationError as e:
@@ -75,7 +80,7 @@ def load_study(path, overrides: list[str] | None = None) -> Study:
     if conf.smoothing.gradient == "pathwise" and sconf.walls.body_axis is None:
         # reverse mode of the wall terms is faster over the body axis
         sconf = sconf.model_copy(update={"walls": sconf.walls.model_copy(update={"body_axis": True})})
-    scene = build_scene(sconf)
+    scene = build_scene(sconf, max_nodes=max_nodes)
     try:        # the loss's part (default: the shore) must be one the record keeps on its own
         impulse.part_index(scene, conf.loss.part or impulse.shore_name(scene))
     except KeyError as e:

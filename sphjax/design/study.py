@@ -28,12 +28,39 @@ from sphjax.state import Status
 from sphjax.xla import jit as sim_jit
 
 
+def _takes_learning_rate(fn) -> bool:
+    import inspect
+    try:
+        return callable(fn) and "learning_rate" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
 def make_optimizer(conf):
     """An optax optimiser by name (any ``optax.<name>(learning_rate, **options)``), with the
     global-norm clip of ``optimizer.clip``."""
-    if not hasattr(optax, conf.name):
-        raise ConfigError(f"optimizer.name: optax has no optimiser {conf.name!r}")
-    opt = getattr(optax, conf.name)(learning_rate=conf.learning_rate, **conf.options)
+    import difflib
+    import inspect
+    make = getattr(optax, conf.name, None) if not conf.name.startswith("_") else None
+    try:
+        params = inspect.signature(make).parameters if callable(make) else {}
+    except (TypeError, ValueError):
+        params = {}
+    if "learning_rate" not in params:
+        names = [n for n in dir(optax) if not n.startswith("_") and _takes_learning_rate(getattr(optax, n))]
+        near = difflib.get_close_matches(conf.name, names, n=3)
+        raise ConfigError(f"optimizer.name: optax has no optimiser {conf.name!r}"
+                          + (f" (did you mean {', '.join(near)}?)" if near else " (e.g. adam, sgd, lbfgs)"))
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    unknown = [k for k in conf.options if k not in params or k == "learning_rate"] if not takes_any else []
+    if unknown:
+        allowed = [k for k in params if k != "learning_rate"]
+        raise ConfigError(f"optimizer.options: optax.{conf.name} has no option {', '.join(map(repr, unknown))} "
+                          f"(its options: {', '.join(allowed) or 'none'})")
+    try:
+        opt = make(learning_rate=conf.learning_rate, **conf.options)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"optimizer.options: optax.{conf.name} refused {conf.options}: {e}") from None
     if conf.clip:
         opt = optax.chain(optax.clip_by_global_norm(conf.clip), opt)
     return opt
@@ -187,7 +214,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
             if int(status) or not np.isfinite(gnorm):
                 rec["wall_time"] = time.perf_counter() - t0
                 history.append(rec)
-                _save(out, history, conf, vars_, opt_state)
+                _save(out, history, conf, vars_, opt_state, scene)
                 raise RuntimeError(f"iteration {it}: the rollout went bad ({Status.describe(int(status))}, "
                                    f"|g| = {gnorm:g}); design.nc keeps the iterations up to it")
             upd, opt_state = opt.update(coords.gradient(grad), opt_state, u)
@@ -195,7 +222,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
             rec["wall_time"] = time.perf_counter() - t0
             history.append(rec)
             vars_ = coords.to_v(u)
-            _save(out, history, conf, vars_, opt_state)
+            _save(out, history, conf, vars_, opt_state, scene)
             bar.update(task, completed=it + 1, loss=float(loss), gnorm=gnorm, sec=rec["wall_time"])
             if not progress:
                 log(f"iter {it:3d}  loss {float(loss):.5g}  impulse {float(imp):.5g} N s  |g| {gnorm:.3g}  "
@@ -211,9 +238,9 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
     return summary
 
 
-def _save(out, history, conf, vars_, opt_state):
+def _save(out, history, conf, vars_, opt_state, scene=None):
     """design.nc and the resume state, each written atomically."""
-    write_netcdf(design_dataset(history, conf), out / "design.nc")
+    write_netcdf(design_dataset(history, conf, scene), out / "design.nc")
     leaves = jax.tree.leaves(opt_state)
     arrays = {f"opt_{i}": np.asarray(a) for i, a in enumerate(leaves)}
     arrays.update({f"var_{k}": np.asarray(v) for k, v in vars_.items()})

@@ -3,15 +3,31 @@ profile, scaled, moved to the origin and placed, with the domain's extents deriv
 from it when the config leaves them out."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from sphjax.errors import ConfigError
 from sphjax.geometry.grid import GridSDF
 from sphjax.geometry.mesh import GeometryError, load_mesh, mesh_grid_sdf
 from sphjax.geometry.terrain import check_shoreline, heightfield_sdf, load_profile, load_raster, profile_sdf
 
 
+def check_nodes(what: str, lower, upper, spacing: float, max_nodes: int | None, key: str) -> None:
+    """Refuse, before anything is allocated, a lattice of more than ``max_nodes`` nodes of
+    ``spacing`` over the box [lower, upper] (the fluid fill and the SDF grids are sampled on it)."""
+    if max_nodes is None:
+        return
+    extent = np.asarray(upper, float) - np.asarray(lower, float)
+    nodes = float(np.prod(np.floor(extent / spacing) + 1))
+    if nodes > max_nodes:
+        raise ConfigError(f"{key} = {spacing:g} m over {what} ({' x '.join(f'{e:.4g}' for e in extent)} m) makes "
+                          f"about {nodes:.3g} lattice nodes, above the limit {max_nodes:,}: coarsen {key} "
+                          "(--max-particles N raises the limit to 10 N nodes; --allow-large lifts it)")
+
+
 def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, water_level=None,
-                headroom: float = 0.0):
+                headroom: float = 0.0, max_nodes: int | None = None):
     """Load a coast config section and sample its SDF.
 
     Args:
@@ -22,6 +38,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
       domain: (lower, upper) if the config gives the domain, else None (derived here).
       water_level: still-water level, m, if a water region is used (checked to cross the ground).
       headroom: space above the higher of ground and water in a derived domain, m.
+      max_nodes: refuse (ConfigError, before sampling) an SDF grid of more nodes; None: no limit.
 
     Returns:
       (grid, lower, upper): the GridSDF and the domain corners (D,) in m.
@@ -84,5 +101,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
         upper[-1] = max(ground_top, water_level if water_level is not None else ground_top) + headroom
     else:
         lower, upper = (np.asarray(a, float) for a in domain)
+    check_nodes(f"the coast {Path(source).name!r}", lower - padding, upper + padding, h, max_nodes,
+                "coast.sdf_spacing" if coast.sdf_spacing else "particles.spacing")
     grid: GridSDF = sampler(lower - padding, upper + padding)
     return grid, lower, upper

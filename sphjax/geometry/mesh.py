@@ -53,11 +53,37 @@ def load_mesh(path, scale=1.0, repair: bool = False, to_origin: bool = True):
                                 f"({len(edges)} open edges); {hint}")
     mesh = mesh.copy()
     mesh.apply_scale(scale)
+    check_solid(mesh, path)
     if mesh.volume < 0:
         mesh.invert()
     if to_origin:
         mesh.apply_translation(-mesh.bounds[0])
     return mesh
+
+
+def check_solid(mesh, path) -> None:
+    """Raise GeometryError naming ``path`` if a watertight mesh encloses no volume (flat, or
+    scaled to nothing) or is made of bodies that pass through each other (a self-intersecting
+    surface has no well-defined inside, so its signed distance would be wrong)."""
+    extent = mesh.bounds[1] - mesh.bounds[0]
+    box = float(np.prod(extent))
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise GeometryError(f"mesh file {str(path)!r}: some vertex coordinates are not finite")
+    if box <= 0 or abs(mesh.volume) <= 1e-9 * box:
+        raise GeometryError(f"mesh file {str(path)!r}: the mesh encloses no volume (bounding box "
+                            f"{' x '.join(f'{e:.3g}' for e in extent)} m, volume {abs(mesh.volume):.3g} m^3)")
+    if mesh.body_count < 2:
+        return
+    bodies = mesh.split(only_watertight=False)
+    for i in range(len(bodies)):
+        for j in range(i + 1, len(bodies)):
+            a, b = bodies[i], bodies[j]
+            if np.any(a.bounds[1] < b.bounds[0]) or np.any(b.bounds[1] < a.bounds[0]):
+                continue
+            if np.any(b.contains(a.vertices)) or np.any(a.contains(b.vertices)):
+                raise GeometryError(f"mesh file {str(path)!r}: the mesh is self-intersecting (its bodies {i} and {j} "
+                                    "pass through or lie inside each other, so it has no single inside); merge them "
+                                    "with a boolean union first")
 
 
 def mesh_sdf(mesh):

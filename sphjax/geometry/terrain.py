@@ -49,8 +49,17 @@ def load_raster(path, variable: str | None = None):
         if names[0] == "depth":
             z = -z
         geographic = xdim.lower().startswith("lon") or ydim.lower().startswith("lat")
-    if x.ndim != 1 or y.ndim != 1 or np.any(np.diff(x) <= 0) and np.any(np.diff(x) >= 0):
-        raise GeometryError(f"raster file {str(path)!r}: coordinates must be 1D and monotonic")
+    for axis, c in (("x", x), ("y", y)):
+        if c.ndim != 1 or c.size < 2:
+            raise GeometryError(f"raster file {str(path)!r}: the {axis} coordinate must be 1D with at least "
+                                f"two values (it has shape {c.shape}); a raster of one cell has no slope")
+        d = np.diff(c)
+        if not (np.all(d > 0) or np.all(d < 0)) or not np.all(np.isfinite(c)):
+            k = int(np.nonzero(~((d > 0) if d[0] > 0 else (d < 0)))[0][0]) + 1 if np.all(np.isfinite(c)) else 0
+            raise GeometryError(f"raster file {str(path)!r}: the {axis} coordinate must be finite and strictly "
+                                f"monotonic, but it turns at index {k} ({c[k - 1 if k else 0]:g} then {c[k]:g})")
+    if not np.any(np.isfinite(z)):
+        raise GeometryError(f"raster file {str(path)!r}: the elevation {names[0]!r} holds no finite value")
     if geographic:
         lat0 = np.deg2rad(0.5 * (y.min() + y.max()))
         x = EARTH_RADIUS * np.cos(lat0) * np.deg2rad(x - x.min())
@@ -99,19 +108,35 @@ def heightfield_sdf(x, y, z, lower, upper, spacing, refine: int = 4) -> GridSDF:
 def load_profile(path):
     """Read a cross-shore profile CSV with columns x, z (m; ``#`` comment lines allowed).
 
-    Returns (x, z) sorted by x. Raises GeometryError naming the file.
+    Returns (x, z), x strictly increasing as written.  Raises GeometryError naming the file
+    (and the data row, counted from 1 after the header) for a missing or unreadable file,
+    fewer than two rows, a value that is not a finite number, or x that does not increase
+    (a folded or repeated profile is not sorted silently: it is probably a wrong column).
     """
     path = Path(path)
     if not path.is_file():
         raise GeometryError(f"profile file {str(path)!r} does not exist")
     try:
-        data = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_rows(path))
-    except ValueError as e:
-        raise GeometryError(f"profile file {str(path)!r}: expected two numeric columns x, z: {e}") from None
-    if data.ndim != 2 or data.shape[1] < 2 or data.shape[0] < 2:
-        raise GeometryError(f"profile file {str(path)!r}: expected at least two rows of x, z")
-    order = np.argsort(data[:, 0])
-    return data[order, 0], data[order, 1]
+        data = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_rows(path), ndmin=2)
+    except (ValueError, UnicodeDecodeError) as e:
+        raise GeometryError(f"profile file {str(path)!r}: expected two numeric columns x, z: "
+                            f"{str(e).splitlines()[0]}") from None
+    if data.shape[1] < 2 or data.shape[0] < 2:
+        raise GeometryError(f"profile file {str(path)!r}: expected at least two rows of x, z "
+                            f"(found {data.shape[0]} row(s) of {data.shape[1]} column(s))")
+    bad = np.nonzero(~np.all(np.isfinite(data[:, :2]), axis=1))[0]
+    if bad.size:
+        raise GeometryError(f"profile file {str(path)!r}: data row {bad[0] + 1} is not finite "
+                            f"(x, z = {data[bad[0], 0]:g}, {data[bad[0], 1]:g})")
+    step = np.diff(data[:, 0])
+    back = np.nonzero(step <= 0)[0]
+    if back.size:
+        k = back[0] + 1
+        what = "repeats" if step[back[0]] == 0 else "goes back from"
+        raise GeometryError(f"profile file {str(path)!r}: x must increase along the profile, but data row {k + 1} "
+                            f"(x = {data[k, 0]:g}) {what} the row before (x = {data[k - 1, 0]:g}); "
+                            "a profile that folds back is not a ground line z(x)")
+    return data[:, 0], data[:, 1]
 
 
 def _header_rows(path):

@@ -339,6 +339,8 @@ def to_dataset(scene, records):
     """
     import xarray as xr
 
+    from sphjax.post.io import cf_attrs, grid_axis_attrs
+
     parts = layout(scene)
     dims = ["x", "y", "z"][: scene.dim]
     rec = {k: np.asarray(v) for k, v in records.items()}
@@ -347,7 +349,8 @@ def to_dataset(scene, records):
         key = p.name.replace(".", "_")
         bdims = [f"{key}_{dims[a]}" for a in p.axes]
         for bd, kk in zip(bdims, range(len(p.axes))):
-            ds.coords[bd] = (bd, p.centres(kk), {"units": "m", "long_name": f"bin centre along {dims[p.axes[kk]]}"})
+            ds.coords[bd] = (bd, p.centres(kk), {"units": "m", "long_name": f"bin centre along {dims[p.axes[kk]]}",
+                                                 **grid_axis_attrs(scene, p.axes[kk])})
         nbins = p.n_bins
         def put(name, arr, units, long, extra=()):
             ds[f"{key}_{name}"] = xr.Variable(bdims + list(extra), arr[:nbins].reshape(p.shape + arr.shape[1:]),
@@ -356,9 +359,13 @@ def to_dataset(scene, records):
         put("normal_impulse", rec["normal_impulse"][k], "N s", "normal impulse per bin (into the solid)")
         put("peak_pressure", rec["peak_pressure"][k], "Pa", "peak wall pressure per bin")
         put("peak_bin_force", rec["peak_bin_force"][k], "N", "peak normal force per bin")
-    ds["total_impulse"] = xr.Variable(("part", "dim"), rec["total_impulse"], {"units": "N s"})
+    ds["total_impulse"] = xr.Variable(("part", "dim"), rec["total_impulse"],
+                                      {"units": "N s", "long_name": "impulse vector on each part (sum over its bins)"})
     ds["peak_force"] = xr.Variable(("part",), rec["peak_force"], {"units": "N", "long_name": "peak |total force|"})
-    ds["peak_force_time"] = xr.Variable(("part",), rec["peak_force_time"], {"units": "s"})
+    # a time of the run (s since its start, like result.nc's time axis), but a data variable,
+    # not a time coordinate: long_name only (standard_name time would ask for a calendar epoch)
+    ds["peak_force_time"] = xr.Variable(("part",), rec["peak_force_time"],
+                                        {"units": "s", "long_name": "simulated time of the peak |total force|"})
     if "contact_impulse" in rec:
         ci = rec["contact_impulse"]
         ds["contact_impulse"] = xr.Variable(("particle", "part"), ci,
@@ -378,7 +385,11 @@ def to_dataset(scene, records):
         ds.attrs["other"] = ("the walls recorded together as the part 'other' (one bin, its sum): "
                              + ", ".join(scene.walls[k].name for k in other_bodies(scene)))
     ds.attrs["shore"] = _safe_shore(scene)
-    ds.attrs["title"] = f"sphjax shore-impulse record of scene {scene.name}"
+    ds.attrs.update(cf_attrs(f"sphjax shore-impulse record of scene {scene.name}",
+                             f"weakly compressible SPH, {scene.dim}D, {scene.dtype}: the wall impulse accumulated "
+                             "over the run (docs/impulse.md)"))
+    ds["part"].attrs["long_name"] = "wall part (a solid, a domain face or 'other')"
+    ds["dim"].attrs["long_name"] = "spatial dimension (axis of the impulse vectors)"
     return ds
 
 

@@ -1,14 +1,65 @@
-"""Host-side output: run results as xarray Datasets with units, written to netCDF."""
+"""Host-side output: run results as xarray Datasets with units, written to netCDF
+following the CF conventions (:data:`CONVENTIONS`; docs/main-job.md, "The output files")."""
 from __future__ import annotations
 
+import datetime
 import json
 import os
+import shlex
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+CONVENTIONS = "CF-1.8"
+
+# The simulated time is the time since the start of the run: it has no calendar date, so
+# every time coordinate sphjax writes has units "s" (UDUNITS seconds), standard_name "time"
+# and axis "T".  CF §4.4 asks a time coordinate for "<unit> since <epoch>", and the CF
+# checker reports its two findings on that (§3.1 and §4.4); an invented epoch ("seconds since
+# 2000-01-01") would claim a date the run never had, and xarray would then decode the axis
+# to calendar dates for every reader.  This is the one CF deviation, and the tests allow
+# exactly it (tests/test_cf.py).
+TIME_ATTRS = {"units": "s", "standard_name": "time", "axis": "T", "long_name": "simulated time",
+              "comment": "seconds since the start of the simulation (t = 0 is the initial state); no calendar date"}
+
+# the bits of sphjax.state.Status as CF flag_masks / flag_meanings (one word each)
+STATUS_BITS = ((1, "non_finite_value"), (2, "neighbour_list_overflow"), (4, "particle_outside_domain"),
+               (8, "cfl_condition_violated"), (16, "particle_inside_solid"))
+
+
+def status_attrs(long_name: str = "status bitmask (0 = ok)") -> dict:
+    """CF flag attributes of a :class:`sphjax.state.Status` bitmask (an int32 variable)."""
+    return {"long_name": long_name, "flag_masks": np.array([b for b, _ in STATUS_BITS], np.int32),
+            "flag_meanings": " ".join(m for _, m in STATUS_BITS)}
+
+
+def cf_attrs(title: str, source: str, command: str | None = None, **extra) -> dict:
+    """The global attributes CF §2.6 asks for: Conventions, title, history, source.
+
+    Args:
+      title: what the file holds.
+      source: how the data were made (CF: the model and its version).
+      command: the command that made the file, for ``history``; default: this process's
+        command line (``sphjax run scene.yaml --out run`` from the CLI).
+      extra: further global attributes (e.g. ``references``, ``comment``).
+    """
+    from sphjax import __version__
+    if command is None:
+        command = shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]]) if sys.argv and sys.argv[0] else "python"
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return {"Conventions": CONVENTIONS, "title": title,
+            "history": f"created {now} by sphjax {__version__}: {command}",
+            "source": f"sphjax {__version__}: {source}", **extra}
+
+
+# (units, long_name) of each field.  No CF standard name fits these: the ocean names
+# (sea_water_density, sea_water_pressure, sea_water_x_velocity, ...) are for sea water (a
+# scene's fluid may be fresh water of any rest density), the pressure here is the EOS gauge
+# pressure (sea_water_pressure includes the air's), and the position and velocity are
+# vectors along ``dim`` where CF names one component each.  So long_name only.
 FIELDS = {
     "position": ("m", "particle position"),
     "velocity": ("m s-1", "particle velocity"),
@@ -38,24 +89,25 @@ def to_dataset(result) -> xr.Dataset:
                 "units": "1", "long_name": "SPH colour function sum_j V_j W_ij (wall ghosts included)"})
         if "free_surface" in requested:
             data["free_surface"] = xr.Variable(("time", "particle"), free_surface(colour, threshold).astype(np.int8), attrs={
-                "units": "1", "long_name": f"free-surface particle (colour < {threshold:.3f})",
-                "threshold": threshold})
+                "long_name": f"free-surface particle (colour < {threshold:.3f})", "threshold": threshold,
+                "flag_values": np.array([0, 1], np.int8), "flag_meanings": "interior free_surface"})
     if s.wavemaker is not None:
         paddle = np.asarray([np.asarray(s.wavemaker.at(float(t))) for t in f["time"]], float)
         data["paddle_position"] = xr.Variable(("time",), paddle[:, 0], attrs={
             "units": "m", "long_name": "wavemaker paddle position x"})
         data["paddle_velocity"] = xr.Variable(("time",), paddle[:, 1], attrs={
             "units": "m s-1", "long_name": "wavemaker paddle velocity"})
-    data["status"] = xr.Variable(("time",), f["status"].astype(np.int32),
-                                 attrs={"long_name": "status bitmask (0 = ok)", "units": "1"})
+    data["status"] = xr.Variable(("time",), f["status"].astype(np.int32), attrs=status_attrs())
     ds = xr.Dataset(data, coords={
-        "time": ("time", f["time"].astype(float), {"units": "s", "long_name": "simulated time"}),
-        "particle": ("particle", np.arange(f["position"].shape[1]), {"long_name": "particle id"}),
-        "dim": ("dim", dims, {"long_name": "spatial dimension"}),
+        "time": ("time", f["time"].astype(float), dict(TIME_ATTRS)),
+        "particle": ("particle", np.arange(f["position"].shape[1], dtype=np.int32),
+                     {"long_name": "particle id (original order)", "units": "1"}),
+        "dim": ("dim", dims, {"long_name": "spatial dimension (axis of position and velocity)"}),
     })
     st = result.stats
+    ds.attrs.update(cf_attrs(f"sphjax run of scene {s.name}",
+                             f"weakly compressible SPH, {s.dim}D, {s.dtype}, effects: {', '.join(s.effects)}"))
     ds.attrs.update({
-        "title": f"sphjax run of scene {s.name}",
         "config": json.dumps(s.config.model_dump(mode="json")),
         "dt": s.dt, "smoothing_length": s.smoothing_length, "spacing": s.spacing,
         "sound_speed": s.sound_speed, "particle_mass": s.mass, "steps": int(st["steps"]),
@@ -68,21 +120,63 @@ def to_dataset(result) -> xr.Dataset:
         ds.attrs["water_level"] = float(levels[0])
     for name, grid in s.grids.items():           # the coast, for pictures
         axes = ["sdf_x", "sdf_y", "sdf_z"] if grid.dim == 3 else ["sdf_x", "sdf_z"]
-        coords = {a: (a, grid.origin[k] + grid.spacing[k] * np.arange(grid.values.shape[k]), {"units": "m"})
+        coords = {a: (a, grid.origin[k] + grid.spacing[k] * np.arange(grid.values.shape[k]),
+                      {"units": "m", "long_name": f"{a[4:]} of the signed-distance grid nodes", **grid_axis_attrs(s, k)})
                   for k, a in enumerate(axes)}
         ds[f"{name}_sdf"] = xr.DataArray(grid.values.astype(np.float32), dims=axes, coords=coords,
                                          attrs={"units": "m", "long_name": f"signed distance to {name} (negative inside)"})
     return ds
 
 
+def grid_axis_attrs(scene, axis: int) -> dict:
+    """CF ``axis: Z`` and ``positive: up`` for a coordinate along the scene's spatial axis
+    ``axis`` (0, 1[, 2]) when it is the vertical: the last axis, with gravity along minus it.
+    {} otherwise: for the horizontal axes (local Cartesian metres; CF readers, the checker
+    among them, take ``axis: X``/``Y`` for longitude/latitude) and where no axis is known to
+    be vertical (no gravity, or a tilted one)."""
+    g = np.asarray(scene.gravity, float)
+    if axis == scene.dim - 1 and g.size and g[-1] < 0 and np.allclose(g[:-1], 0.0):
+        return {"axis": "Z", "positive": "up"}
+    return {}
+
+
+def _cf_encoded(ds: xr.Dataset) -> xr.Dataset:
+    """A shallow copy of ``ds`` whose netCDF encoding keeps it within CF §2.2 and §2.5.1: no
+    ``_FillValue`` on coordinate variables (xarray gives every float variable a NaN one),
+    int64 written as int32 (CF-1.8 has no 64-bit integers; values beyond int32 are an
+    error), and string coordinates (``dim``, ``part``, ...) as char arrays, which CF §6.1
+    calls labels and xarray reads back as strings.  Integer attributes (``steps``) become
+    int32 likewise."""
+    ds = ds.copy(deep=False)
+    for attrs in [ds.attrs, *(v.attrs for v in ds.variables.values())]:
+        for k, v in attrs.items():
+            if isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) \
+                    and np.iinfo(np.int32).min <= v <= np.iinfo(np.int32).max:
+                attrs[k] = np.int32(v)
+    for name, var in ds.variables.items():
+        e = var.encoding
+        if name in ds.coords and var.dtype.kind == "f" and "_FillValue" not in e:
+            e["_FillValue"] = None
+        if var.dtype.kind in "iu" and var.dtype.itemsize == 8:
+            vals = np.asarray(var.values)
+            if vals.size and (vals.min() < np.iinfo(np.int32).min or vals.max() > np.iinfo(np.int32).max):
+                raise OverflowError(f"{name}: values beyond int32, which CF-1.8 files cannot hold")
+            e["dtype"] = "int32"
+        if name in ds.coords and var.dtype.kind in "OU" and "dtype" not in e:
+            e["dtype"] = "S1"
+    return ds
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
-    """Write atomically: to a temporary file in the same folder, then rename."""
+    """Write atomically: to a temporary file in the same folder, then rename.
+
+    The encoding keeps the file within CF (see :func:`_cf_encoded`); ``ds`` is not changed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        _cf_encoded(ds).to_netcdf(tmp, engine="netcdf4")
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -18,6 +18,41 @@ FIELDS = {
 }
 
 
+def open_run_file(run_dir, name: str = "result.nc", needs=("time", "position")) -> xr.Dataset:
+    """Open ``RUN_DIR/name`` (a run's result.nc or impulse.nc), checked: ConfigError naming the
+    folder or file if the folder is missing, the file is missing, unreadable (corrupt,
+    truncated, not netCDF) or lacks the variables ``needs`` (a file some other program wrote)."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise ConfigError(f"run folder {str(run_dir)!r} does not exist")
+    path = run_dir / name
+    if not path.is_file():
+        hint = " (list the 'impulse' effect in the scene)" if name == "impulse.nc" else ""
+        raise ConfigError(f"{str(run_dir)!r} is not a finished run folder: it has no {name}{hint}")
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4")
+        missing = [v for v in needs if v not in ds.variables]
+    except Exception as e:          # netCDF4/HDF5 raise OSError, KeyError, ValueError... for a bad file
+        raise ConfigError(f"{str(path)!r} cannot be read as a sphjax {name} (corrupt, truncated or not "
+                          f"netCDF: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None
+    if missing:
+        ds.close()
+        raise ConfigError(f"{str(path)!r} is not a sphjax {name}: it lacks {', '.join(missing)}")
+    return ds
+
+
+def frame_index(times, time: float | None, option: str = "--time") -> int:
+    """The frame nearest ``time`` (s; None: the last); ConfigError if it is not finite or lies
+    outside the run's frames by more than half a frame interval."""
+    times = np.asarray(times, float)
+    if time is None:
+        return len(times) - 1
+    half = 0.5 * float(np.min(np.diff(times))) if len(times) > 1 else 0.0
+    if not np.isfinite(time) or not times[0] - half <= time <= times[-1] + half:
+        raise ConfigError(f"{option} {time:g}: the run's frames span t = {times[0]:g} to {times[-1]:g} s")
+    return int(np.argmin(np.abs(times - time)))
+
+
 def _field_values(ds, field, t_index):
     var, label, unit = FIELDS[field]
     if var not in ds:
@@ -59,12 +94,9 @@ def snapshot(run_dir, field: str = "pressure", time: float | None = None, out=No
     run_dir = Path(run_dir)
     if field not in FIELDS:
         raise ConfigError(f"unknown field {field!r}; choose one of {', '.join(FIELDS)}")
-    path = run_dir / "result.nc"
-    if not path.is_file():
-        raise ConfigError(f"{str(run_dir)!r} is not a run directory (no result.nc)")
-    with xr.open_dataset(path) as ds:
+    with open_run_file(run_dir) as ds:
         times = ds["time"].values
-        k = len(times) - 1 if time is None else int(np.argmin(np.abs(times - time)))
+        k = frame_index(times, time)
         x = ds["position"].isel(time=k).values
         vals, label = _field_values(ds, field, k)
         dim = x.shape[1]
@@ -92,7 +124,9 @@ def animate(run_dir, field: str = "pressure", out=None, fps: int = 10):
     from matplotlib import animation
 
     run_dir = Path(run_dir)
-    with xr.open_dataset(run_dir / "result.nc") as ds:
+    if field not in FIELDS:
+        raise ConfigError(f"unknown field {field!r}; choose one of {', '.join(FIELDS)}")
+    with open_run_file(run_dir) as ds:
         pos = ds["position"].values
         times = ds["time"].values
         frames = [_field_values(ds, field, k)[0] for k in range(len(times))]
@@ -132,9 +166,7 @@ def impulse_heatmap(run_dir, part: str | None = None, out=None):
 
     run_dir = Path(run_dir)
     path = run_dir / "impulse.nc"
-    if not path.is_file():
-        raise ConfigError(f"{str(run_dir)!r} has no impulse.nc (list the 'impulse' effect in the scene)")
-    with xr.open_dataset(path) as imp:
+    with open_run_file(run_dir, "impulse.nc", needs=("part", "peak_force")) as imp:
         parts = [str(p) for p in imp["part"].values]
         binned = [p for p in parts if imp[f"{p.replace('.', '_')}_normal_impulse"].ndim > 0]
         if not part and not imp.attrs.get("shore") and not binned:

@@ -4,8 +4,10 @@ same code as ``sphjax study accuracy-cost``; the error of the fitted decay rate 
 the resolution rises.  Plus the host-side pieces: the sweep plan, the Pareto front and the
 observed order on synthetic numbers.
 
-Measured (2026-12-12, this machine): |b / b_exact - 1| = 0.0306 (L/dx = 16) -> 0.0238 (32)
-for the baseline, 0.0221 -> 0.0192 for dt factor 0.4.
+Measured (2026-12-23, 2-core AMD EPYC CPU, jax 0.10.2; pytest -s prints them): |b / b_exact - 1|
+= 0.03058 (L/dx = 16) -> 0.02384 (32) for the baseline, 0.02211 -> 0.01916 for dt factor 0.4
+(2026-12-12: 0.0306 -> 0.0238, 0.0221 -> 0.0192).  Each is held to 25 % of itself, so the decay
+rate's error may grow to 1.25x the measured one.
 """
 from __future__ import annotations
 
@@ -24,9 +26,10 @@ def reduced_sweep():
     return {(r["setting"], r["resolution"]): r for r in rows}
 
 
-@pytest.mark.parametrize("setting, coarse, fine", [("baseline", 0.0306, 0.0238), ("dt_factor=0.4", 0.0221, 0.0192)])
+@pytest.mark.parametrize("setting, coarse, fine", [("baseline", 0.03058, 0.02384), ("dt_factor=0.4", 0.02211, 0.01916)])
 def test_error_falls_with_resolution(reduced_sweep, setting, coarse, fine):
     lo, hi = reduced_sweep[(setting, 16)], reduced_sweep[(setting, 32)]
+    print(f"\naccuracy-cost {setting}: error {lo['error']:.5f} (L/dx 16) -> {hi['error']:.5f} (32)")
     assert lo["message"] == "" and hi["message"] == ""
     assert lo["error"] == pytest.approx(coarse, rel=0.25)
     assert hi["error"] == pytest.approx(fine, rel=0.25)

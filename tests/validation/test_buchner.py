@@ -25,14 +25,18 @@ import pytest
 import sphjax
 from conftest import shared
 from sphjax.post.recorders import probe_pressure, wall_pressure
-from experiments.validation.metrics import (BUCHNER_DEPTH, BUCHNER_PLATEAU, buchner_config, free_surface, impact_time,
-                               plateau_pressure)
+from experiments.validation.metrics import (BUCHNER_DEPTH, BUCHNER_IMPACT_WINDOW, BUCHNER_PLATEAU, buchner_config,
+                                            buchner_scores, free_surface, impact_time, plateau_pressure)
 
 ROOT = Path(__file__).resolve().parents[2]
 H = BUCHNER_DEPTH
 G = 9.81
 RHO0 = 1000.0
 RESOLUTION = 20
+REFERENCE = ROOT / "tests" / "data" / "buchner2002_p1_pysph.csv"
+# CI tolerance on the plateau p* about the criterion's 0.54: 1.5x the error measured at H/dx 20
+# (2026-12-23, 2-core AMD EPYC, jax 0.10.2: load 0.519, probe 0.516, i.e. 0.021 / 0.024 low)
+PLATEAU_TOLERANCE = 0.035
 
 pytestmark = pytest.mark.slow
 
@@ -67,21 +71,40 @@ def buchner(tmp_path_factory, worker_id):
     print(f"\nBuchner H/dx = {RESOLUTION}: wall load plateau {plateau_pressure(tau, data['load']):.3f}, "
           f"impact {impact_time(tau, data['load']):.3f}; particle probe plateau "
           f"{plateau_pressure(tau, data['probe']):.3f}, impact {impact_time(tau, data['probe']):.3f}")
+    print(f"  rest load / rho0 g (H_s - y): {np.round(data['rest_load'], 4)}, "
+          f"worst {np.abs(data['rest_load'] - 1).max():.4f}; reference impact {buchner_scores(tau, data['load'], REFERENCE)['impact_ref']:.3f}")
     return data
 
 
 def test_wall_load_at_rest_is_hydrostatic(buchner):
-    # the settled tank: side walls at y = 0.2, 0.6 and 0.4 m, floor at x = 0.5 and 1.3 m
-    np.testing.assert_allclose(buchner["rest_load"], 1.0, atol=0.02)
+    # the settled tank: side walls at y = 0.2, 0.6 and 0.4 m, floor at x = 0.5 and 1.3 m (measured
+    # 2026-12-23: 1.0057, 1.0079, 1.0064, 1.0041, 1.0040; the tolerance is 1.5x the worst)
+    np.testing.assert_allclose(buchner["rest_load"], 1.0, atol=0.012)
 
 
 def test_wall_load_plateau_matches_buchner(buchner):
-    value, tol = BUCHNER_PLATEAU
+    value, tol = BUCHNER_PLATEAU[0], PLATEAU_TOLERANCE
     plateau = plateau_pressure(buchner["tau"], buchner["load"])
     assert abs(plateau - value) <= tol, f"wall-load plateau p* = {plateau:.3f}, criterion {value} +- {tol}"
 
 
 def test_particle_probe_plateau_matches_buchner(buchner):
-    value, tol = BUCHNER_PLATEAU
+    value, tol = BUCHNER_PLATEAU[0], PLATEAU_TOLERANCE
     plateau = plateau_pressure(buchner["tau"], buchner["probe"])
     assert abs(plateau - value) <= tol, f"particle-probe plateau p* = {plateau:.3f}, criterion {value} +- {tol}"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known gap (docs/validation.md, Buchner): the impact is late.  Measured 2026-12-23 (2-core AMD EPYC, "
+    "jax 0.10.2) at H/dx 20: wall load 2.691, particle probe 2.655, against Buchner's 2.511 (the data's first "
+    "p* > 0.25) and the criterion 2.35-2.65; at H/dx 40 (2026-12-17) 2.713 / 2.712.  The free-slip floor "
+    "lets a thin wedge run ahead, which runs up the wall as a sheet before the load rises (the probe is 0.005 "
+    "past the window, within round-off of it; the load, 0.04 past, keeps this failing)"))
+def test_impact_time_matches_buchner(buchner):
+    """Both measures first exceed p* = 0.25 within the criterion tau in [2.35, 2.65], which holds
+    Buchner's own 2.51 (``buchner_scores``: the data measured the same way)."""
+    lo, hi = BUCHNER_IMPACT_WINDOW
+    scores = {k: buchner_scores(buchner["tau"], buchner[k], REFERENCE) for k in ("load", "probe")}
+    assert lo <= scores["load"]["impact_ref"] <= hi
+    for k, sc in scores.items():
+        assert lo <= sc["impact"] <= hi, f"{k}: impact tau = {sc['impact']:.3f}, Buchner {sc['impact_ref']:.3f}"

@@ -27,6 +27,13 @@ G = 9.81
 
 pytestmark = pytest.mark.slow
 
+# Measured 2026-12-23 (2-core AMD EPYC CPU, jax 0.10.2; pytest -s prints the tables): 2D front
+# mean 5.0 %, max 8.6 % (shift at the +0.2 bound; unconstrained best fit +0.302); Table 6 mean
+# 3.0 %, max 9.2 %; 3D front (a/dx = 10) mean 3.9 %, max 5.4 %.  Each bound is 1.3-1.5x its figure.
+FRONT_MEAN, FRONT_MAX = 0.07, 0.12
+HEIGHT_MEAN, HEIGHT_MAX = 0.045, 0.12
+FRONT_3D_MEAN, FRONT_3D_MAX = 0.058, 0.08
+
 
 def _table(name, err, t_label):
     rows = "\n".join(f"    {t:5.2f}  {r:6.3f}  {s:6.3f}  {abs(s - r) / r:6.1%}"
@@ -65,19 +72,20 @@ def dam_break_2d(tmp_path_factory, worker_id):
 
 
 def test_front_matches_martin_moyce(dam_break_2d):
-    """Table 2: mean relative error <= 7% and max <= 12% over T in [0.8, 3.3], with a time
-    shift fitted within the gate-removal allowance |shift| <= 0.2."""
+    """Table 2: mean relative error <= 7% and max <= 12% (1.4x the measured 5.0 / 8.6 %) over T in
+    [0.8, 3.3], with a time shift fitted within the gate-removal allowance |shift| <= 0.2."""
     scene, _, scores = dam_break_2d
     err = scores["front"]
     assert abs(err.shift) <= MM_MAX_SHIFT + 1e-9
-    assert err.mean <= 0.07, _table("front", err, "T")
-    assert err.max <= 0.12, _table("front", err, "T")
+    assert err.mean <= FRONT_MEAN, _table("front", err, "T")
+    assert err.max <= FRONT_MAX, _table("front", err, "T")
     # the compared fronts must be clear of the far wall: a free surge, no wall contact yet
     assert np.max(err.sim) * A < scene.upper[0] - 2 * scene.smoothing_length
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known failure: the unconstrained best-fit gate shift is 0.25-0.29 at a/dx = 40 (0.22 at 20, 0.27 at 80), "
+    "known failure: the unconstrained best-fit gate shift is 0.302 at a/dx = 40 (2026-12-23; 0.25-0.29 before, "
+    "0.22 at 20, 0.27 at 80), "
     "so the free-slip front leads Martin & Moyce by more than the 0.2 allowance; the column height at the "
     "back wall matches Table 6 without any shift, so it is not a late release of the column"))
 def test_front_best_fit_shift_within_gate_allowance(dam_break_2d):
@@ -87,12 +95,12 @@ def test_front_best_fit_shift_within_gate_allowance(dam_break_2d):
 
 
 def test_column_height_matches_table6(dam_break_2d):
-    """Table 6 (residual height at the back wall, no time shift): mean error <= 5%, max <= 10%
-    over tau = t sqrt(g/a) in [0.56, 3.06]."""
+    """Table 6 (residual height at the back wall, no time shift): mean error <= 4.5%, max <= 12%
+    (1.5x / 1.3x the measured 3.0 / 9.2 %) over tau = t sqrt(g/a) in [0.56, 3.06]."""
     err = dam_break_2d[2]["height"]
     assert err.t_ref[-1] >= 3.0
-    assert err.mean <= 0.05, _table("height", err, "tau")
-    assert err.max <= 0.10, _table("height", err, "tau")
+    assert err.mean <= HEIGHT_MEAN, _table("height", err, "tau")
+    assert err.max <= HEIGHT_MAX, _table("height", err, "tau")
 
 
 def test_dam_break_2d_stays_inside(dam_break_2d):
@@ -103,8 +111,8 @@ def test_dam_break_2d_stays_inside(dam_break_2d):
 
 def test_dam_break_3d_front_early():
     """Coarse 3D column (a/dx = 10, HCP, tank a/2 wide with free-slip side walls): the front
-    over T in [0.8, 2.0] follows Table 2 within mean 7% / max 12% with |shift| <= 0.2, and no
-    particle leaves the domain."""
+    over T in [0.8, 2.0] follows Table 2 within mean 5.8% / max 8% (1.5x the measured 3.9 / 5.4 %)
+    with |shift| <= 0.2, and no particle leaves the domain."""
     scene = sphjax.load_scene(ROOT / "configs" / "dam_break_3d.yaml",
                               ["particles.spacing=0.005715", "solver.t_end=0.11", "solver.frame_interval=0.005"])
     result = sphjax.run(scene)
@@ -118,4 +126,4 @@ def test_dam_break_3d_front_early():
           + f"\n  best-fit shift {scores['front_free'].shift:+.3f}")
     assert result.error is None and np.all(result.frames["status"] == 0)
     assert np.all(x >= np.asarray(scene.lower)) and np.all(x <= np.asarray(scene.upper))
-    assert err.mean <= 0.07 and err.max <= 0.12, _table("front 3D", err, "T")
+    assert err.mean <= FRONT_3D_MEAN and err.max <= FRONT_3D_MAX, _table("front 3D", err, "T")

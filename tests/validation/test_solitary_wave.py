@@ -9,8 +9,9 @@ compares the last crest height with the first, both measured the same way.
 Measured (2026-12-18, this configuration): celerity +0.06 % of sqrt(g (d + H)), amplitude
 -0.25 % over 10 d of travel.  With the Wendland C2 kernel the config had before (support
 2.6 dx) the crest decayed and the front flattened into a shelf: -5.3 % at d/dx = 14 and
--10.5 % at 20, which is why this test ran at 14 until then.  The amplitude bound below is
-tighter than the issue's 10 %, so that such a regression shows.
+-10.5 % at 20, which is why this test ran at 14 until then.  The bounds below (1.5x the
+errors measured on 2026-12-23, the same figures) are far tighter than the issue's 10 %, so that
+such a regression shows.
 """
 from __future__ import annotations
 
@@ -29,6 +30,10 @@ CONFIG = ROOT / "configs" / "solitary_wave_2d.yaml"
 DEPTH, HEIGHT, CREST, LENGTH = 0.1, 0.01, 0.9, 2.8     # m, as in the config
 SPACING = DEPTH / 20                                   # as in the config
 OVERRIDES: list[str] = []
+# measured 2026-12-23 (2-core AMD EPYC CPU, jax 0.10.2; pytest -s prints them): celerity
+# +0.063 % of sqrt(g (d + H)), crest height -0.253 % over 9.99 d; the tolerances are ~1.5x each
+CELERITY_TOLERANCE = 0.001
+AMPLITUDE_TOLERANCE = 0.0038
 
 pytestmark = pytest.mark.slow
 
@@ -61,17 +66,19 @@ def test_celerity_matches_sqrt_g_d_plus_h(wave):
     c = np.polyfit(t, xc, 1)[0]
     g = float(wave["gravity"])
     c_exact = solitary_celerity(HEIGHT, DEPTH, g)
+    print(f"\nsolitary wave: celerity {c:.5f} m/s, {c / c_exact - 1:+.3%} of sqrt(g (d + H)); travel {(xc[-1] - xc[0]) / DEPTH:.2f} d")
     lines = [ln for ln in (ROOT / "tests" / "data" / "solitary_wave_params.csv").read_text().splitlines()
              if ln.strip() and not ln.startswith("#")]
     cols = lines[0].split(",")
     ref = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
     row = ref[np.isclose(ref[:, cols.index("H_over_d")], HEIGHT / DEPTH)][0]
     assert np.isclose(c_exact / np.sqrt(g * DEPTH), row[cols.index("c_over_sqrt_gd_Rayleigh")], rtol=1e-5)
-    assert abs(c / c_exact - 1) < 0.03, f"celerity {c:.4f} m/s vs {c_exact:.4f} m/s"
+    assert abs(c / c_exact - 1) < CELERITY_TOLERANCE, f"celerity {c:.4f} m/s vs {c_exact:.4f} m/s"
 
 
 def test_amplitude_is_preserved(wave):
     hc = wave["hc"]
     change = hc[-1] / hc[0] - 1
-    assert -0.05 < change < 0.02, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
+    print(f"\nsolitary wave: crest height {hc[0]:.6f} -> {hc[-1]:.6f} m ({change:+.3%})")
+    assert abs(change) < AMPLITUDE_TOLERANCE, f"crest height {hc[0]:.5f} -> {hc[-1]:.5f} m ({change:+.1%})"
     assert np.all(wave["status"] == 0) and not bool(wave["failed"])

@@ -3,10 +3,10 @@ laminar (Morris) viscosity, configs/taylor_green_2d.yaml at the modest resolutio
 
 The criterion is on the max velocity: max|u| over all particles is taken at every frame
 (every 0.05 s) and ln max|u| is fitted by least squares with a straight line over the
-whole run, t in [0, 2] s; the slope must be within 5 % of the slope of the same fit to the
-reference series tests/data/tgv2d_Re100_decay.csv (analytic, -8 pi^2/Re = -0.7896 1/s).
-The kinetic energy (domain mean of |u|^2 / 2, Ekin_mean in the CSV) decays at twice that
-rate and is held to the same 5 %.
+whole run, t in [0, 2] s; the slope must be within 5 % (the issue's criterion; held here to
+2.2 %, 1.5x the measured error) of the slope of the same fit to the reference series
+tests/data/tgv2d_Re100_decay.csv (analytic, -8 pi^2/Re = -0.7896 1/s).  The kinetic energy
+(domain mean of |u|^2 / 2, Ekin_mean in the CSV) decays at twice that rate (held to 1.3 %).
 
 The scheme needs the ``shifting`` effect, which moves particles (the step applies the
 effects' shift hooks, ``Simulation.shift_fn``).
@@ -27,6 +27,10 @@ REFERENCE = ROOT / "tests" / "data" / "tgv2d_Re100_decay.csv"
 OVERRIDES = ["particles.spacing=0.03125", "solver.t_end=2.0", "solver.frame_interval=0.05"]
 WINDOW = (0.0, 2.0)          # fit window, s
 RE = 100.0
+# measured 2026-12-23 (2-core AMD EPYC CPU, jax 0.10.2; pytest -s prints them): max|u| decays
+# 1.52 % slower than the reference, E_kin 0.86 % slower; the tolerances are ~1.5x each
+UMAX_TOLERANCE = 0.022
+EKIN_TOLERANCE = 0.013
 
 # one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("taylor_green")]
@@ -59,12 +63,14 @@ def test_max_velocity_decay_rate(vortex):
     ref = vortex["ref"]
     expected = decay_rate(ref["t"], ref["umax_over_U"])
     rate = decay_rate(vortex["t"], vortex["umax"])
+    print(f"\nTaylor-Green: max|u| decay rate {rate:.5f} 1/s, {rate / expected - 1:+.3%} of {expected:.5f}")
     assert vortex["result"].error is None
-    assert abs(rate / expected - 1) < 0.05, f"max|u| decays at {rate:.4f} 1/s, reference {expected:.4f} 1/s"
+    assert abs(rate / expected - 1) < UMAX_TOLERANCE, f"max|u| decays at {rate:.4f} 1/s, reference {expected:.4f} 1/s"
 
 
 def test_kinetic_energy_decay_rate(vortex):
     ref = vortex["ref"]
     expected = decay_rate(ref["t"], ref["Ekin_mean"])
     rate = decay_rate(vortex["t"], vortex["ekin"])
-    assert abs(rate / expected - 1) < 0.05, f"E_kin decays at {rate:.4f} 1/s, reference {expected:.4f} 1/s"
+    print(f"\nTaylor-Green: E_kin decay rate {rate:.5f} 1/s, {rate / expected - 1:+.3%} of {expected:.5f}")
+    assert abs(rate / expected - 1) < EKIN_TOLERANCE, f"E_kin decays at {rate:.4f} 1/s, reference {expected:.4f} 1/s"

@@ -2,12 +2,12 @@
 configs/tsunami_beach_2d.yaml (solitary wave H/d = 0.3 up a 1:19.85 beach, as shipped) and
 configs/dam_break_bore_2d.yaml (a dam-break bore onto the same beach, at a/dx = 12.5).
 
-Numbers measured on 2026-12-12: beach: the crest runs at sqrt(g (d + H)) to within 5 % on
-the flat bed (the ~0.5 s it is there); the shoreline moves ~0.55 m up the slope; maximum run-up
-(ground height at the landward tip) R/d ~ 0.19 at t ~ 3.0 s, against Synolakis' breaking law
-1.109 (H/d)^0.582 = 0.55: at d/dx = 10 the run-up sheet thins below one particle early.
-Bore at a/dx = 25: the front at T = t sqrt(2g/a) = 3.0 is at x/a = 4.1 (Martin & Moyce 1952:
-4.1 at T = 3.3); the bore reaches the seawall at t ~ 0.75 s.
+Numbers measured on 2026-12-23 (2-core AMD EPYC CPU, jax 0.10.2; ``pytest -s`` prints them):
+beach: the crest runs at sqrt(g (d + H)) - 4.4 % on the flat bed (the ~0.5 s it is there); the
+shoreline moves up the slope; maximum run-up (ground height at the landward tip) R/d = 0.196 at
+t = 3.15 s, against Synolakis' breaking law 1.109 (H/d)^0.582 = 0.550: at d/dx = 10 the run-up
+sheet thins below one particle early.  Bore at a/dx = 12.5: front error mean 12.2 %, max 15.0 %
+over 1 < T < 3 (no gate shift); the bore reaches the seawall at t = 0.80 s.
 """
 from __future__ import annotations
 
@@ -21,6 +21,15 @@ from sphjax.post.recorders import shoreline, surge_front
 from sphjax.waves import solitary_celerity
 
 ROOT = Path(__file__).resolve().parents[2]
+
+# Synolakis (1987), breaking solitary waves on the 1:19.85 beach: R/d = 1.109 (H/d)^0.582, here H/d = 0.3
+RUNUP_LAW = 1.109 * 0.3**0.582
+# the run-up at the config's d/dx = 10 (to 3.2 s) is far below the law: measured 2026-12-23
+# (2-core AMD EPYC, jax 0.10.2) R/d = 0.196, 0.354 low; it converges towards the law with dx
+# (docs/validation.md: 0.345 / 0.452 at d/dx 20 / 30).  The tolerance is 1.2x that error
+RUNUP_TOLERANCE = 0.43
+# the offshore crest's celerity, measured the same day: -4.4 % of sqrt(g (d + H)); tolerance 1.35x
+CELERITY_TOLERANCE = 0.06
 
 # one xdist worker runs the whole module, so that its module-scoped run is computed once (make test: --dist loadgroup)
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("tsunami_beach")]
@@ -52,7 +61,8 @@ def test_wave_travels_at_the_solitary_celerity_offshore(beach):
     sel = t <= 0.45                                      # crest on the flat bed (toe at 1.3 m)
     xc, _ = wave_crest(result.frames["position"][sel], scene.spacing, np.arange(0.0, 1.6, 0.0025), 0.1)
     c = np.polyfit(t[sel], xc, 1)[0]
-    assert abs(c / solitary_celerity(0.03, 0.1) - 1) < 0.05, f"c = {c:.3f} m/s"
+    print(f"\nbeach: offshore celerity {c:.4f} m/s, {c / solitary_celerity(0.03, 0.1) - 1:+.2%} of sqrt(g (d + H))")
+    assert abs(c / solitary_celerity(0.03, 0.1) - 1) < CELERITY_TOLERANCE, f"c = {c:.3f} m/s"
 
 
 def test_wave_runs_up_the_beach(beach):
@@ -66,7 +76,8 @@ def test_wave_runs_up_the_beach(beach):
     ground = np.interp(tip[:, 0] + 0.5 * scene.spacing, [0.0, 1.3, 5.27], [0.0, 0.0, 0.2])
     runup = (ground - level).max() / 0.1
     t_max = result.frames["time"][np.argmax(ground)]
-    assert 0.1 < runup < 0.8, f"R/d = {runup:.3f}"          # Synolakis breaking law: 0.55
+    print(f"\nbeach: R/d = {runup:.4f} at t = {t_max:.2f} s; Synolakis {RUNUP_LAW:.4f}, error {runup - RUNUP_LAW:+.4f}")
+    assert abs(runup - RUNUP_LAW) <= RUNUP_TOLERANCE, f"R/d = {runup:.3f}, Synolakis' law {RUNUP_LAW:.3f}"
     assert 2.5 < t_max < 3.2, f"maximum run-up at t = {t_max:.2f} s"   # after the crest reaches the shoreline
 
 
@@ -88,7 +99,9 @@ def test_dam_break_bore_front_and_impact():
     # the no-tension clamp: mean 12 %, max 15.0 % over 1 < T < 3; a/dx = 40 with the 0.2 shift is
     # tests/validation/test_dam_break.py)
     err = np.abs(front[sel] / expected - 1)
+    print(f"\nbore: front error mean {err.mean():.2%}, max {err.max():.2%}")
     assert err.mean() < 0.15 and err.max() < 0.2, np.c_[T[sel], front[sel], expected]
     tip = shoreline(x, scene.spacing)
     arrival = t[np.argmax(tip[:, 0] > scene.upper[0] - 2 * scene.spacing)]
+    print(f"bore: reaches the seawall at t = {arrival:.3f} s")
     assert 0.6 < arrival < 0.9, f"bore reaches the seawall at t = {arrival:.2f} s"
