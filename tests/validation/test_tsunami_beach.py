@@ -26,8 +26,11 @@ ROOT = Path(__file__).resolve().parents[2]
 RUNUP_LAW = 1.109 * 0.3**0.582
 # the run-up at the config's d/dx = 10 (to 3.2 s) is far below the law: measured 2026-12-23
 # (2-core AMD EPYC, jax 0.10.2) R/d = 0.196, 0.354 low; it converges towards the law with dx
-# (docs/validation.md: 0.345 / 0.452 at d/dx 20 / 30).  The tolerance is 1.2x that error
-RUNUP_TOLERANCE = 0.43
+# (docs/validation.md: 0.345 / 0.452 at d/dx 20 / 30).  The test holds the figure the docs quote
+# for this resolution, R/d = 0.196 within 15 % (the run-up tip is one particle: R moves by a
+# particle height, 0.1 d, only in steps of the slope's dx / 19.85), and that it stays below the law
+RUNUP_AT_THIS_RESOLUTION = 0.196
+RUNUP_TOLERANCE = 0.15
 # the offshore crest's celerity, measured the same day: -4.4 % of sqrt(g (d + H)); tolerance 1.35x
 CELERITY_TOLERANCE = 0.06
 
@@ -77,7 +80,9 @@ def test_wave_runs_up_the_beach(beach):
     runup = (ground - level).max() / 0.1
     t_max = result.frames["time"][np.argmax(ground)]
     print(f"\nbeach: R/d = {runup:.4f} at t = {t_max:.2f} s; Synolakis {RUNUP_LAW:.4f}, error {runup - RUNUP_LAW:+.4f}")
-    assert abs(runup - RUNUP_LAW) <= RUNUP_TOLERANCE, f"R/d = {runup:.3f}, Synolakis' law {RUNUP_LAW:.3f}"
+    assert abs(runup / RUNUP_AT_THIS_RESOLUTION - 1) <= RUNUP_TOLERANCE, \
+        f"R/d = {runup:.3f}, docs: {RUNUP_AT_THIS_RESOLUTION} at d/dx = 10 (Synolakis' law {RUNUP_LAW:.3f})"
+    assert runup < RUNUP_LAW                          # the known under-prediction at d/dx = 10
     assert 2.5 < t_max < 3.2, f"maximum run-up at t = {t_max:.2f} s"   # after the crest reaches the shoreline
 
 
