@@ -497,3 +497,9 @@ def test_compare_of_a_scene_without_the_impulse_record(cwd, capsys):
 
 def test_unknown_command(cwd, capsys):
     _refused(["rnu", "dam_break_2d"], cwd, capsys, "rnu")
+
+
+def test_bundled_coast_at_scale_1000_with_the_domain_derived_from_it(cwd, capsys):
+    """The domain comes from the mesh: its SDF grid is refused before it is sampled."""
+    _refused(["run", "tsunami_coast_3d", "--set", "coast.scale=1000", "--set", "domain=null"], cwd, capsys,
+             "bay_coast.stl", "particles.spacing", "--allow-large")
