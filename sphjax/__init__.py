@@ -21,4 +21,4 @@ from sphjax.xla import enable_compilation_cache, jit
 __all__ = ["ConfigError", "GeometryError", "Params", "ParticleState", "Result", "Scene", "SceneConfig", "Simulation",
            "SimulationUnstable", "Status", "build", "build_scene", "enable_compilation_cache", "jit", "load_config",
            "load_scene", "parse_config", "run"]
-__version__ = "0.1.0"
+from sphjax.version import __version__  # noqa: E402

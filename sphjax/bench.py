@@ -26,6 +26,7 @@ from pathlib import Path
 
 import jax
 
+from sphjax.argtypes import positive_int
 from sphjax.errors import ConfigError
 
 DEFAULT_CASES = "2d:5000,2d:20000,2d:80000,3d:50000"
@@ -186,24 +187,14 @@ def parse_cases(text: str, max_particles: int | None = MAX_CASE_PARTICLES) -> li
     return out
 
 
-def _at_least_one(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is below 1")
-    return value
-
-
 def main(argv=None) -> int:
     """Run the benchmark; prints a markdown table.  Returns the exit code."""
     p = argparse.ArgumentParser(prog="sphjax bench", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--cases", default=None,
                    help=f"comma-separated DIM:PARTICLES (default {DEFAULT_CASES}; with --quick {QUICK_CASES})")
-    p.add_argument("--repeats", type=_at_least_one, default=None, help="timed calls per case (default 5, quick 3)")
-    p.add_argument("--steps", type=_at_least_one, default=None,
+    p.add_argument("--repeats", type=positive_int, default=None, help="timed calls per case (default 5, quick 3)")
+    p.add_argument("--steps", type=positive_int, default=None,
                    help="steps per timed call (default ~2 M particle-steps)")
     p.add_argument("--allow-large", action="store_true",
                    help=f"build cases above {MAX_CASE_PARTICLES:,} particles")

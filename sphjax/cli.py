@@ -10,6 +10,8 @@ from pathlib import Path
 
 import yaml
 
+from sphjax.argtypes import positive_int
+
 
 def _out_dir(args, conf) -> Path:
     if args.out is not None:
@@ -337,20 +339,10 @@ def cmd_list(args) -> int:
 CACHED_COMMANDS = ("run", "compare", "optimize")
 
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is below 1")
-    return value
-
-
 def _size_options(p):
-    p.add_argument("--max-particles", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--max-particles", type=positive_int, default=None, metavar="N",
                    help=f"refuse scenes of more particles (default {MAX_PARTICLES:,})")
-    p.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--max-steps", type=positive_int, default=None, metavar="N",
                    help=f"refuse runs of more steps (default {MAX_STEPS:,})")
     p.add_argument("--allow-large", action="store_true",
                    help="run whatever the particle count, step count and free memory")
@@ -370,7 +362,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", help="run directory (default: output.dir or runs/<name>)")
     p.add_argument("--force", action="store_true", help="replace an existing run directory (one sphjax wrote)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted run from its last checkpoint")
-    p.add_argument("--checkpoint-every", type=_positive_int, default=1, metavar="N",
+    p.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="N",
                    help="checkpoint the run every N chunks of frames (default 1: every chunk)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     _size_options(p)
@@ -389,7 +381,7 @@ def main(argv=None) -> int:
     e.add_argument("--format", default="vtk", choices=["vtk"], help="output format (only vtk for now)")
     e.add_argument("--out", default=None, help="export folder (default RUN_DIR/vtk)")
     e.add_argument("--force", action="store_true", help="replace an earlier export in that folder")
-    e.add_argument("--every", type=_positive_int, default=1, metavar="N", help="export every N-th frame")
+    e.add_argument("--every", type=positive_int, default=1, metavar="N", help="export every N-th frame")
     e.add_argument("--fields", default=None, metavar="A,B", help="particle fields to write (default: all)")
     e.set_defaults(func=cmd_export)
     o = sub.add_parser("optimize", help="run a gradient-based breakwater design study")

@@ -67,7 +67,7 @@ def is_run_dir(path: Path) -> bool:
 
 def mark(folder: Path, kind: str) -> None:
     """Write the marker into ``folder``."""
-    from sphjax import __version__
+    from sphjax.version import __version__
     (Path(folder) / MARKER).write_text(json.dumps({"kind": kind, "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                                    "version": __version__}) + "\n")
 

@@ -459,7 +459,7 @@ def to_dataset(rows: list[dict], meta: dict | None = None):
                        {"long_name": "what went wrong, if anything"})
     ds = xr.Dataset(data, coords=coords)
     ds["run"] = ("run", np.arange(n, dtype=np.int32), {"units": "1", "long_name": "run index"})
-    from sphjax.post.io import cf_attrs
+    from sphjax.post.cf import cf_attrs
     ds.attrs.update(cf_attrs("sphjax accuracy-cost sweep: error against cost for each choice of the scheme",
                              "the validation cases of experiments/accuracy_cost (docs/accuracy-cost.md)"))
     ds.attrs.update({f"metric_{c.name}": c.metric for c in CASES.values()})

@@ -38,7 +38,7 @@ def design_dataset(history: list[dict], conf, scene=None):
     """
     import xarray as xr
 
-    from sphjax.post.io import cf_attrs, status_attrs
+    from sphjax.post.cf import cf_attrs, status_attrs
     it = np.arange(len(history), dtype=np.int32)
     loss_units = "1" if conf.loss.normalise else "N s"    # the impulse part over the initial design's
     mat_units = {} if scene is None else {"units": f"m{scene.dim}"}

@@ -339,7 +339,7 @@ def to_dataset(scene, records):
     """
     import xarray as xr
 
-    from sphjax.post.io import cf_attrs, grid_axis_attrs
+    from sphjax.post.cf import cf_attrs, grid_axis_attrs
 
     parts = layout(scene)
     dims = ["x", "y", "z"][: scene.dim]
