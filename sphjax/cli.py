@@ -206,7 +206,7 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def _run_into(scene, folder, progress: bool, resume: bool = False, command: str = "CONFIG"):
+def _run_into(scene, folder, progress: bool, resume: bool = False, command: str = "CONFIG", **run_kwargs):
     """Run a scene into its :class:`~sphjax.rundir.RunFolder` (result.nc, impulse.nc, config.yaml,
     summary.txt), streaming frames and checkpoints as it goes; returns (result, exit code): 0,
     3 (unstable: the frames up to the last good one are kept), 130 (interrupted: the frames so
@@ -223,7 +223,7 @@ def _run_into(scene, folder, progress: bool, resume: bool = False, command: str 
     code = 0
     previous = signal.signal(signal.SIGTERM, to_interrupt)
     try:
-        result = run(scene, progress=progress, folder=folder, resume=resume)
+        result = run(scene, progress=progress, folder=folder, resume=resume, **run_kwargs)
     except SimulationUnstable as e:
         print(f"error: {e}", file=sys.stderr)
         result, code = e.result, 3
@@ -247,12 +247,20 @@ def _run_into(scene, folder, progress: bool, resume: bool = False, command: str 
 
 
 def cmd_compare(args) -> int:
-    """Run a scene with and without a structure and compare the shore impulse."""
+    """Run an ensemble of a scene with and without a structure and compare its loads, run-up
+    and inundation (sphjax.post.compare)."""
+    import numpy as np
+
     from sphjax.config import ConfigError, load_config, parse_config
     from sphjax.observers import impulse
+    from sphjax.post import compare
+    from sphjax.post.io import write_netcdf
     from sphjax.post.plot import impulse_heatmap, snapshot
     from sphjax.rundir import RunFolder, check_out, mark
+    from sphjax.runner import still_water_load
     from sphjax.scene import build_scene
+    from sphjax.settle import settled_scene
+    from sphjax.simulate import build
     try:
         conf = load_config(args.config, args.set)
         names = [s.name for s in conf.solids]
@@ -261,58 +269,84 @@ def cmd_compare(args) -> int:
                               f"{', '.join(names) or 'none'})")
         if "impulse" not in conf.effects:
             raise ConfigError(f"{args.config}: effects: the comparison needs the 'impulse' effect")
+        if args.members < 1 or args.members > 64:
+            raise ConfigError(f"--members {args.members}: give 1 to 64")
+        if not (0.0 <= args.jitter <= 0.5) or (args.members > 1 and args.jitter == 0):
+            raise ConfigError(f"--jitter {args.jitter:g}: give a jitter in (0, 0.5] lattice spacings for an ensemble")
         target = Path(args.out) if args.out is not None and args.out.strip() else (
             args.out if args.out is not None else Path(f"runs/compare_{conf.name}"))
         out = check_out(target, force=args.force, kind="comparison")
         raw = conf.model_dump(mode="json")
         raw["solids"] = [s for s in raw["solids"] if s["name"] != args.without]
-        scenes = {"with": build_scene(conf, max_nodes=_max_nodes(args)),
-                  "without": build_scene(parse_config(raw), max_nodes=_max_nodes(args))}
+        labels = (f"with_{args.without}", f"without_{args.without}")
+        scenes = {labels[0]: build_scene(conf, max_nodes=_max_nodes(args)),
+                  labels[1]: build_scene(parse_config(raw), max_nodes=_max_nodes(args))}
         for scene in scenes.values():
             check_size(scene, args)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
+        shore = impulse.shore_name(scenes[labels[0]])
+    except (ConfigError, KeyError) as e:
+        print(f"error: {e}".replace("error: 'impulse.shore", "error: impulse.shore").rstrip("'"), file=sys.stderr)
         return 2
     if out.exists():                                     # a sphjax folder, replaced with --force
         shutil.rmtree(out)
     out.mkdir(parents=True)
     mark(out, "comparison")
-    stats = {}
+    members = {}
+    bins = {}
+    walls = {}
+    seeds = [args.seed + k for k in range(args.members)]
     for label, scene in scenes.items():
         for note in scene.notes:
             print(note)
-        print(f"[{label} {args.without}] {scene.n_particles} particles, dt = {scene.dt:.4g} s, "
-              f"{scene.n_frames * scene.steps_per_frame} steps")
-        run_dir = out / f"{label}_{args.without}"
-        folder = RunFolder(run_dir)
-        folder.create(_config_text(scene.config))
-        result, code = _run_into(scene, folder, progress=not args.no_progress)
-        print(result.summary())
-        if code:
-            return code
-        shore = impulse.shore_name(scene)
-        impulse_heatmap(run_dir, shore)
-        for field in ("pressure", "velocity", "neighbour_count"):
-            snapshot(run_dir, field)
-            snapshot(run_dir, field, time=float(result.frames["time"][-1]) / 2)
-        k = impulse.part_index(scene, shore)
-        bins = result.records["normal_impulse"][k]
-        stats[label] = {"total": float(bins.sum()), "peak": float(bins.max()),
-                        "peak_force": float(result.records["peak_force"][k]), "wall": result.stats["wall_time"]}
-    w, wo = stats["with"], stats["without"]
-    lines = [f"shore impulse on {shore!r} of {conf.name}, with and without {args.without!r}:",
-             f"{'':22}{'with':>14}{'without':>14}{'ratio':>10}",
-             f"{'total impulse [N s]':22}{w['total']:14.5g}{wo['total']:14.5g}{w['total'] / max(wo['total'], 1e-30):10.3f}",
-             f"{'peak bin [N s]':22}{w['peak']:14.5g}{wo['peak']:14.5g}{w['peak'] / max(wo['peak'], 1e-30):10.3f}",
-             f"{'peak force [N]':22}{w['peak_force']:14.5g}{wo['peak_force']:14.5g}"
-             f"{w['peak_force'] / max(wo['peak_force'], 1e-30):10.3f}",
-             f"{'run wall time [s]':22}{w['wall']:14.1f}{wo['wall']:14.1f}",
-             f"the {args.without} removes {100 * (1 - w['total'] / max(wo['total'], 1e-30)):.1f} % of the total "
-             f"and {100 * (1 - w['peak'] / max(wo['peak'], 1e-30)):.1f} % of the peak shore impulse"]
-    text = "\n".join(lines)
+        scene = settled_scene(scene, progress=not args.no_progress)
+        sim = build(scene)
+        print(f"[{label}] {scene.n_particles} particles, dt = {scene.dt:.4g} s, up to "
+              f"{scene.n_frames * scene.steps_per_frame} steps, {args.members} member(s)")
+        still = still_water_load(scene, progress=not args.no_progress)
+        if still is not None:
+            print(f"[{label}] still-water load from a {still['duration']:g} s run at rest ({still['wall_time']:.1f} s)")
+        members[label], bins[label] = [], []
+        for k, seed in enumerate(seeds):
+            run_dir = out / label / f"member_{k}" if args.members > 1 else out / label
+            folder = RunFolder(run_dir)
+            folder.create(_config_text(scene.config))
+            jitter = (args.jitter, seed) if args.members > 1 else None
+            result, code = _run_into(scene, folder, progress=not args.no_progress, jitter=jitter, still_water=still,
+                                     sim=sim)
+            print(f"[{label} member {k}] " + result.summary().replace("\n", f"\n[{label} member {k}] ")
+                  if args.members > 1 else result.summary())
+            if code:
+                return code
+            members[label].append(compare.member_measures(scene, result, shore))
+            kpart = impulse.part_index(scene, shore)
+            nb = impulse.layout(scene)[kpart].n_bins
+            bins[label].append(np.asarray(result.records["dynamic_normal_impulse"][kpart][:nb], float))
+            if k == 0:
+                impulse_heatmap(run_dir, shore)
+                t_peak = float(result.records["peak_dynamic_force_time"][kpart])
+                for field in ("pressure", "velocity"):
+                    snapshot(run_dir, field, time=t_peak)
+                snapshot(run_dir, "neighbour_count")
+        walls[label] = scene
+    text, rows = compare.report(args.without, labels, members, scenes[labels[0]].dim, shore)
+    header = (f"{conf.name}: the loads on {shore!r} (the shore), with and without {args.without!r}, "
+              f"{args.members} member(s) each" + (f" (lattices jittered by {args.jitter:g} dx, seeds {seeds[0]}-"
+                                                  f"{seeds[-1]})" if args.members > 1 else ""))
+    text = header + "\n" + text
     (out / "comparison.txt").write_text(text + "\n")
+    s0 = scenes[labels[0]]
+    kpart = impulse.part_index(s0, shore)
+    grid = impulse.layout(s0)[kpart]
+    centres = grid.centres(0)
+    ds = compare.dataset(args.without, labels, members, rows, s0.dim, args.jitter if args.members > 1 else 0.0, seeds,
+                         bins={lab: (centres, np.array(v)) for lab, v in bins.items()},
+                         command="sphjax compare " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else None)
+    write_netcdf(ds, out / "comparison.nc")
+    plan = (grid.centres(0), grid.centres(1)) if len(grid.axes) == 2 else None
+    fig = compare.figure(ds, args.without, shore, out / "comparison.png", s0.dim, plan=plan)
     print(text)
-    print(f"wrote {out}/(with|without)_{args.without}/(result.nc, impulse.nc, *.png) and {out / 'comparison.txt'}")
+    print(f"wrote {out}/{labels[0]}, {out}/{labels[1]} (result.nc, impulse.nc, *.png per run), {out / 'comparison.txt'}, "
+          f"{out / 'comparison.nc'} and {fig}")
     return 0
 
 
@@ -399,6 +433,10 @@ def main(argv=None) -> int:
     c.add_argument("--without", default="breakwater", help="the solid to remove for the comparison")
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value")
     c.add_argument("--out", help="output directory (default runs/compare_<name>)")
+    c.add_argument("--members", type=int, default=4, help="ensemble members per variant (default 4)")
+    c.add_argument("--jitter", type=float, default=0.05,
+                   help="initial-lattice jitter of the members, lattice spacings (default 0.05)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the first member (default 0)")
     c.add_argument("--force", action="store_true", help="replace an existing output directory")
     c.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     _size_options(c)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import weakref
 
 import jax
 import numpy as np
@@ -76,6 +77,10 @@ def even_chunk(n_frames: int, chunk: int) -> int:
     return chunk
 
 
+#: simulation -> its compiled programs, shared by its drivers (dropped with the simulation)
+_PROGRAMS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 class Driver:
     """Runs a :class:`~sphjax.simulate.Simulation` with ``params`` on the host.
 
@@ -93,17 +98,20 @@ class Driver:
     """
 
     def __init__(self, sim, params, capacity_factor: float | None = None, max_reallocations: int = 5,
-                 progress: bool = False, on_frames=None, record_frames: bool = True):
+                 progress: bool = False, on_frames=None, record_frames: bool = True, until=None):
         self.sim, self.params = sim, params
         self.capacity = capacity_factor or sim.scene.config.neighbours.capacity_factor
         self.max_reallocations = max_reallocations
         self.progress, self.on_frames = progress, on_frames
+        self.until = until if until is not None else _observers_finished(sim)
         self.compile_time = 0.0
         self.overflow_time = 0.0            # wall time of calls that overflowed and were re-run, s
         self.reallocations = 0
         self.reallocated_at = []
         self._rollout = sim.jit(sim.rollout_fn if record_frames else self._frames_only, static_argnums=4)
-        self._compiled = {}
+        # compiled programs are shared by every driver of one simulation (ensemble members)
+        self._compiled = _PROGRAMS.setdefault(sim, {})
+        self._record_frames = record_frames
 
     def _frames_only(self, params, state, nbrs, records, n_frames):
         if n_frames == 1:
@@ -119,7 +127,8 @@ class Driver:
     # ------------------------------------------------------------ one chunk
     def program(self, state, nbrs, records, frames: int):
         """The compiled rollout of ``frames`` frames for these shapes (compiled once, cached)."""
-        key = (frames, jax.tree.structure(nbrs), tuple(a.shape for a in jax.tree.leaves(nbrs)))
+        key = (frames, self._record_frames, jax.tree.structure((nbrs, records)),
+               tuple(a.shape for a in jax.tree.leaves(nbrs)))
         if key not in self._compiled:
             t0 = time.perf_counter()
             self._compiled[key] = self._rollout.lower(self.params, state, nbrs, records, frames).compile()
@@ -173,7 +182,7 @@ class Driver:
         frames = list(frames) if frames is not None else [self.initial_frame(state, nbrs)]
         total = start_frame + n_frames
         chunk = even_chunk(total, chunk or scene.config.solver.chunk_frames)
-        wall, error, done, interrupted = 0.0, None, 0, False
+        wall, error, done, interrupted, stopped = 0.0, None, 0, False, None
         with _progress(self.progress, total * scene.config.solver.frame_interval) as bar:
             task = bar.add_task("run", total=total, completed=start_frame, sim_time=float(state.time), rate=0.0)
             try:
@@ -204,14 +213,34 @@ class Driver:
                         self.on_frames(fr, state, nbrs, records, start_frame + done)
                     bar.update(task, completed=start_frame + done, sim_time=float(state.time),
                                rate=done * scene.steps_per_frame / max(wall, 1e-9))
+                    if done < n_frames and self.until is not None:
+                        why = self.until(records)
+                        if why:
+                            stopped = f"stopped at t = {float(state.time):.4g} s, before solver.t_end: {why}"
+                            break
             except KeyboardInterrupt:
                 interrupted = True
         out = {name: np.concatenate([f[name] for f in frames]) for name in frames[0]}
         stats = {"steps": done * scene.steps_per_frame, "wall_time": wall, "compile_time": self.compile_time,
                  "rebuilds": int(nbrs.rebuilds), "reallocations": self.reallocations,
                  "reallocated_at": list(self.reallocated_at), "pair_capacity": nbrs.capacity,
-                 "capacity_factor": self.capacity, "frames_done": start_frame + done}
+                 "capacity_factor": self.capacity, "frames_done": start_frame + done, "stopped": stopped}
         return Outcome(out, state, nbrs, records, error, stats, interrupted)
+
+
+def _observers_finished(sim):
+    """A check of the observers that can end a run (``finished(records)``), or None."""
+    ends = [o for o in sim.observers if hasattr(o, "finished")]
+    if not ends:
+        return None
+
+    def until(records):
+        for o in ends:
+            why = o.finished({k: np.asarray(v) for k, v in records[o.name].items()})
+            if why:
+                return why
+        return None
+    return until
 
 
 def _progress(enabled, total_time):

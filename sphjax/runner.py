@@ -47,11 +47,24 @@ class Result:
         return self.records.get("contact_impulse")
 
     def impulse_dataset(self):
-        """The shore-impulse record as an xarray Dataset (``impulse.nc``), or None."""
-        if not self.records:
+        """The shore-impulse record, with the inundation record if the scene has one, as an
+        xarray Dataset (``impulse.nc``), or None."""
+        import xarray as xr
+
+        from sphjax.observers import impulse, inundation
+        parts = []
+        if self.records:
+            parts.append(impulse.to_dataset(self.scene, self.records))
+        if self.observations.get("inundation"):
+            parts.append(inundation.to_dataset(self.scene, self.observations["inundation"]))
+        if not parts:
             return None
-        from sphjax.observers.impulse import to_dataset
-        return to_dataset(self.scene, self.records)
+        ds = xr.merge(parts, combine_attrs="override") if len(parts) > 1 else parts[0]
+        if len(parts) > 1:
+            ds.attrs.update(parts[1].attrs)
+        if self.stats.get("stopped"):
+            ds.attrs["stopped"] = self.stats["stopped"]
+        return ds
 
     def to_xarray(self):
         """The frames as an xarray Dataset (see :func:`sphjax.post.io.to_dataset`)."""
@@ -74,16 +87,102 @@ class Result:
             f"neighbours       mean {nc.mean():.1f}, max {int(nc.max())}",
             f"neighbour list   {st['rebuilds']} rebuilds, {st['reallocations']} re-allocations",
         ]
+        if st.get("still_water"):
+            sw = st["still_water"]
+            lines.append(f"still water      a {sw['duration']:g} s run at rest gave the still-water load "
+                         f"({sw['wall_time']:.1f} s)")
         if self.records:
             from sphjax.observers.impulse import summary
             lines.append(summary(s, self.records))
+        if self.observations.get("inundation"):
+            from sphjax.observers.inundation import summary as inundation_summary
+            lines.append(inundation_summary(s, self.observations["inundation"]))
+        if st.get("jitter"):
+            lines.append(f"jitter           initial positions jittered by {st['jitter'][0]:g} dx (seed {st['jitter'][1]})")
+        if st.get("stopped"):
+            lines.append(f"ended            {st['stopped']}")
         if self.error:
             lines.append(f"STOPPED          {self.error}")
         return "\n".join(lines)
 
 
+def still_water_scene(scene: Scene) -> Scene | None:
+    """The scene's still-water companion (``impulse.still_water``): the same scene over the same
+    horizon with the water at rest (solitary waves become still water, the wavemaker and the
+    inundation record are left out), its impulse record keeping every step's loads
+    (``impulse.history``); None if the scene has none."""
+    from sphjax.observers.impulse import needs_still_water
+    from sphjax.settle import still_config
+    if not needs_still_water(scene.config):
+        return None
+    conf = scene.config
+    raw = still_config(conf, conf.solver.t_end).model_dump(mode="json")
+    raw["effects"] = [e for e in conf.effects if e not in ("wavemaker.piston", "inundation")]
+    raw["impulse"] = {**conf.impulse.model_dump(mode="json"), "still_water": False, "history": True}
+    if scene.wavemaker is not None:          # no paddle at rest: its wall is the domain face again
+        if isinstance(raw["impulse"]["parts"], list):
+            raw["impulse"]["parts"] = [p for p in raw["impulse"]["parts"] if p != "wavemaker"]
+        if raw["impulse"]["shore"] == "wavemaker":
+            raw["impulse"]["shore"] = None
+    # the same sound speed and step (the step-by-step subtraction needs the same steps)
+    raw["eos"] = {**conf.eos.model_dump(mode="json"), "sound_speed": scene.sound_speed, "max_speed": scene.max_speed}
+    raw["solver"] = {**conf.solver.model_dump(mode="json"), "dt": scene.dt}
+    raw["settle"] = conf.settle.model_dump(mode="json")
+    from sphjax.config import parse_config
+    from sphjax.scene import build_scene
+    from sphjax.settle import settled_scene
+    return settled_scene(build_scene(parse_config(raw), max_nodes=None))
+
+
+def still_water_load(scene: Scene, progress: bool = False) -> dict | None:
+    """Run the still-water companion of ``scene`` (:func:`still_water_scene`) and return
+    {"record": its impulse record, "scene": it, "duration": s, "wall_time": s}, or None."""
+    still = still_water_scene(scene)
+    if still is None:
+        return None
+    res = run(still, progress=progress, sim=build(still))
+    return {"record": res.records, "duration": float(res.frames["time"][-1]), "scene": still,
+            "wall_time": res.stats["wall_time"] + res.stats["compile_time"]}
+
+
+def _with_still_water(scene, records: dict, still: dict) -> dict:
+    """``records`` with the companion's still-water loads, matched part by part by name
+    (a part the companion lacks, such as the wavemaker, gets none)."""
+    from sphjax.observers.impulse import layout, with_still_water
+    names = [p.name for p in layout(scene)]
+    other = [p.name for p in layout(still["scene"])]
+    src = {k: np.asarray(v) for k, v in still["record"].items()}
+    fh, bh = src["force_history"], src["bin_history"]
+    force = np.zeros((fh.shape[0], len(names), fh.shape[2]))
+    bins = np.zeros((bh.shape[0], len(names), np.asarray(records["impulse"]["still_normal"]).shape[2]))
+    for i, name in enumerate(names):
+        if name in other:
+            j = other.index(name)
+            force[:, i] = fh[:, j]
+            n = min(bins.shape[2], bh.shape[2])
+            bins[:, i, :n] = bh[:, j, :n]
+    out = dict(records)
+    rec = with_still_water({k: np.asarray(v) for k, v in records["impulse"].items()},
+                           {"force_history": force, "bin_history": bins}, scene.config.solver.frame_interval)
+    rec["still_water_run_s"] = np.asarray(still["duration"], rec["still_normal"].dtype)
+    out["impulse"] = rec
+    return out
+
+
+def jitter_state(sim, params, state, nbrs, sigma: float, seed: int):
+    """``state`` with its particles moved by normal offsets of ``sigma`` lattice spacings (drawn
+    from ``seed`` in original particle order), pushed back out of the walls, rates re-evaluated."""
+    import jax.numpy as jnp
+    n, dim = state.position.shape
+    offsets = np.random.default_rng(seed).normal(size=(n, dim)) * sigma * sim.scene.spacing
+    x = state.position + jnp.asarray(offsets, state.position.dtype)[state.particle_id]
+    x, v = sim.jit(sim._constrain)(params, x, state.velocity)
+    return sim.jit(sim.prime_fn)(params, state.replace(position=x, velocity=v), nbrs)
+
+
 def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_reallocations: int = 5,
-        capacity_factor: float | None = None, folder=None, resume: bool = False) -> Result:
+        capacity_factor: float | None = None, folder=None, resume: bool = False, jitter: tuple | None = None,
+        still_water: dict | None | bool = True, sim=None) -> Result:
     """Run a scene to its end time.
 
     Args:
@@ -97,15 +196,43 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
       folder: a :class:`sphjax.rundir.RunFolder` to stream the frames into and checkpoint the
         run in (every ``folder.every`` chunks and when it is interrupted).
       resume: continue the run checkpointed in ``folder``.
+      jitter: (sigma, seed): start from the lattice jittered by sigma spacings (an ensemble
+        member), or None.
+      still_water: True: run the scene's still-water companion first (``impulse.still_water``)
+        and book the load beyond it as dynamic; a :func:`still_water_load` result to reuse
+        one; None or False: none.
+      sim: the scene's built :class:`~sphjax.simulate.Simulation` to reuse (ensemble members
+        share its compiled programs), default a new one.
 
     Returns:
       Result with frames at t = 0, frame_interval, ..., t_end (or up to the last good one,
       ``error`` saying why; ``interrupted`` if Ctrl-C or SIGTERM stopped it).
     """
-    sim = build(scene)
+    if sim is None:
+        from sphjax.settle import settled_scene
+        scene = settled_scene(scene, progress=progress)
+        sim = build(scene)
+    scene = sim.scene
     params, state, nbrs = sim.init(capacity_factor=capacity_factor)
+    if jitter is not None and jitter[0] > 0:
+        state = jitter_state(sim, params, state, nbrs, *jitter)
     records = sim.init_records()
     start, frames = 0, None
+    still = None
+    if not resume and "impulse" in records and still_water is not None and still_water is not False:
+        still = still_water_load(scene, progress=progress) if still_water is True else still_water
+        if still is not None:
+            records = _with_still_water(scene, records, still)
+    if resume and "impulse" in records and still_water is not None and still_water is not False:
+        from sphjax.observers.impulse import needs_still_water
+        if needs_still_water(scene.config):       # the checkpoint holds its still-water loads: their structure
+            s0 = scene
+            n_steps, n_parts = s0.n_frames * s0.steps_per_frame, records["impulse"]["still_normal"].shape[1]
+            dt_ = records["impulse"]["still_normal"].dtype
+            records = {**records, "impulse": {
+                **records["impulse"], "still_water_run_s": np.zeros((), dt_),
+                "still_force": np.zeros((n_steps, n_parts, s0.dim), dt_),
+                "still_normal": np.zeros((s0.n_frames, n_parts, records["impulse"]["still_normal"].shape[2]), dt_)}}
     if resume:
         start, state, nbrs, records, capacity_factor = folder.load_checkpoint(state, nbrs, records)
         frames = folder.frames(upto=start + 1)
@@ -126,6 +253,12 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
         folder.checkpoint(out.stats["frames_done"], out.state, out.nbrs, out.records, driver.capacity, force=True)
     stats = dict(out.stats)
     stats["particle_steps_per_s"] = stats["steps"] * scene.n_particles / max(stats["wall_time"], 1e-12)
+    if still is not None:
+        stats["still_water"] = {"duration": still["duration"], "wall_time": still["wall_time"]}
+    elif "impulse" in out.records and "still_water_run_s" in out.records["impulse"]:
+        stats["still_water"] = {"duration": float(out.records["impulse"]["still_water_run_s"]), "wall_time": 0.0}
+    if jitter is not None and jitter[0] > 0:
+        stats["jitter"] = tuple(jitter)
     observations = {name: {k: np.asarray(v) for k, v in rec.items()} for name, rec in out.records.items()}
     error = out.error or ("interrupted" if out.interrupted else None)
     result = Result(scene=scene, frames=out.frames, stats=stats, error=error, observations=observations,

@@ -509,6 +509,13 @@ def build_scene(conf: SceneConfig, max_nodes: int | None = MAX_NODES) -> Scene:
     if "impulse" in conf.effects:
         from sphjax.observers.impulse import check_parts
         check_parts(conf.impulse, [w.name for w in walls])
+    if "inundation" in conf.effects:
+        names = [w.name for w in walls]
+        ground = conf.inundation.ground or conf.impulse.shore or (conf.coast.name if conf.coast is not None else None)
+        if ground is None or ground not in names:
+            raise ConfigError(f"inundation.ground: {'no wall named ' + repr(ground) if ground else 'name the ground wall'}"
+                              f" (a coast or solid name, or domain.lower.{conf.dim - 1}, ...); the walls are "
+                              f"{', '.join(names)}")
     return Scene(config=conf, dim=conf.dim, dtype=conf.dtype, spacing=res.spacing,
                  smoothing_length=res.smoothing_length, volume=fill.volume, kernels=res.kernels,
                  cutoff=res.cutoff, eos=eos, max_speed=max_speed, effects=tuple(conf.effects),

@@ -184,7 +184,7 @@ class Simulation:
         record = {}
         if self.observers:
             obs = Observation(scene=s, params=params, position=x, mass=mid.mass, pressure=p_eval,
-                              particle_id=mid.particle_id, rates=aux, time=new.time, dt=dt)
+                              particle_id=mid.particle_id, rates=aux, time=new.time, dt=dt, velocity=v)
             for observer in self.observers:
                 with jax.named_scope(f"effect.{observer.name}"):
                     record[observer.name] = (observer.observe(obs), obs)

@@ -67,7 +67,8 @@ def test_run_bundled_scenes_by_name_from_an_empty_folder(installed):
     assert int(n) > 100 and mesh.startswith(env["PYTHONPATH"]) and mesh.endswith("bay_coast.stl")
     # the main job's command, with and without a breakwater, on the 2D flume (coarse, short)
     r = _sphjax(installed, "compare", "breakwater_flume_2d", "--without", "breakwater", "--no-progress",
-                "--out", "runs/compare", "--set", "particles.spacing=0.04", "--set", "solver.t_end=0.1")
+                "--out", "runs/compare", "--members", "1", "--set", "particles.spacing=0.04",
+                "--set", "solver.t_end=0.1")
     assert r.returncode == 0, r.stderr
     assert (work / "runs" / "compare" / "comparison.txt").is_file()
 

@@ -8,7 +8,7 @@ keys and out-of-range values raise :class:`ConfigError` naming the key's dotted 
 """
 from sphjax.config.base import Model
 from sphjax.config.case import Coast, Domain, FluidBlock, InitialFlow, Material, Solid, Wavemaker
-from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Protected,
+from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Inundation, Protected,
                                    Shifting, WallFriction, Walls)
 from sphjax.config.load import (apply_overrides, config_path, format_error, load_config, parse_config,
                                 parse_override, read_yaml)
@@ -19,7 +19,7 @@ from sphjax.data import resolve_data_path
 from sphjax.errors import ConfigError
 
 __all__ = ["EFFECT_NAMES", "OUTPUT_FIELDS", "ArtificialViscosity", "Coast", "ConfigError", "Damping",
-           "DensityConfig", "DensityDiffusion", "Domain", "EOSConfig", "FluidBlock", "Impulse", "InitialFlow",
+           "DensityConfig", "DensityDiffusion", "Domain", "EOSConfig", "FluidBlock", "Impulse", "InitialFlow", "Inundation",
            "Kernels", "Material", "Model", "Neighbours", "Output", "Particles", "Protected", "SceneConfig",
            "Shifting", "Solid", "Solver", "WallFriction", "Walls", "Wavemaker", "apply_overrides", "config_path",
            "format_error", "load_config", "parse_config", "parse_override", "read_yaml", "resolve_data_path"]

@@ -16,11 +16,12 @@ from sphjax.config.base import Model
 #: every name the ``effects`` list accepts (effects and observers)
 EFFECT_NAMES = ("gravity", "pressure", "viscosity.artificial", "viscosity.laminar",
                 "density_diffusion.molteni", "density_diffusion.fourtakas", "walls",
-                "damping", "shifting", "impulse", "wavemaker.piston", "wall_friction")
+                "damping", "shifting", "impulse", "inundation", "wavemaker.piston", "wall_friction")
 
 #: effect -> the effect it acts through
 REQUIRES = {
     "impulse": ("walls", "the impulse record needs the walls effect (it records the wall forces)"),
+    "inundation": ("walls", "the inundation record needs the walls effect (it finds the ground from the walls)"),
     "wall_friction": ("walls", "the wall_friction effect needs the walls effect (it acts at the walls)"),
     "wavemaker.piston": ("walls", "the wavemaker.piston effect is a moving wall and needs the walls effect"),
 }
@@ -128,3 +129,51 @@ class Impulse(Model):
     shore: Optional[str] = None
     protected: Optional[Protected] = None
     parts: Union[Literal["all"], list[str], None] = None
+    still_water: Union[Literal["auto"], bool, None] = Field("auto", description=(
+        "the still-water load subtracted step by step to give the dynamic load: the load of a "
+        "companion run over the same horizon with the water at rest (the wave and wavemaker removed); "
+        "auto: in scenes with a wave (a solitary_wave or a wavemaker); true: always; false or null: "
+        "never (the dynamic load is then the whole load)"))
+    filter: float = Field(0.005, ge=0, le=10.0, description=(
+        "time constant (s) of the first-order low-pass filter of the dynamic and onshore forces "
+        "whose peaks are reported (0: unfiltered); the raw wall force carries the acoustic noise "
+        "of weak compressibility"))
+    history: bool = Field(False, description=(
+        "keep each step's force on each part and each frame's binned normal impulse (what a "
+        "still-water companion run records)"))
+    level: Optional[float] = Field(None, description=(
+        "still-water level, m (default: the highest water region's level; none: the domain floor): "
+        "contacts above it are booked as onshore loads"))
+
+
+
+class Settle(Model):
+    """Damped settling of the still water before a run (the ``settle`` section): the scene's
+    fill with its water at rest (solitary waves flattened, no wavemaker) is run for ``time``
+    s with its velocities zeroed every ``interval`` s, so that the particles pack to the bed
+    and walls; the wave is then laid over the settled water (its crest particles from the
+    lattice, its pressure added).  The result is cached (``~/.cache/sphjax/settled``).
+    ``time: 0`` (the default): no settling."""
+    time: float = Field(0.0, ge=0, le=100.0, description="settling time, s (0: none)")
+    interval: float = Field(0.01, gt=0, description="time between velocity quenches, s")
+    cache: bool = Field(True, description="keep the settled fill in ~/.cache/sphjax/settled")
+
+
+class Inundation(Model):
+    """Onshore inundation record of the ``inundation`` observer (:mod:`sphjax.observers.inundation`):
+    plan-view bins of ``bin_size`` (m, default 2 dx) over the domain; per bin the largest
+    water depth (the column's water volume per plan area), depth-averaged flow speed and
+    momentum flux h u^2 over the run (sampled every ``interval`` s), whether it was wetted, and the run-up: the highest
+    ground point touched by water within ``contact`` spacings of the ``ground`` wall
+    (default: the impulse record's shore, else the coast).  ``stop_after_runup``: end the
+    run (before solver.t_end) once the run-up is over, when the water's highest contact on
+    the ground has stayed ``drop`` spacings below its maximum for ``hold`` s."""
+    bin_size: Optional[float] = Field(None, gt=0)
+    ground: Optional[str] = None
+    contact: float = Field(1.5, gt=0, le=5.0, description="contact distance, lattice spacings")
+    level: Optional[float] = Field(None, description="still-water level, m (default: as impulse.level)")
+    interval: float = Field(0.002, gt=0, le=1.0, description=(
+        "sampling interval of the flow, s (rounded to whole steps; the run-up tip too)"))
+    stop_after_runup: bool = False
+    drop: float = Field(2.0, gt=0, le=50.0, description="fall of the contact tip that ends the run-up, spacings")
+    hold: float = Field(0.25, ge=0, le=100.0, description="how long the tip must stay fallen, s")

@@ -9,7 +9,8 @@ import typing
 from pydantic import BaseModel
 
 from sphjax.config.case import Coast, Domain, FluidBlock, InitialFlow, Material, Solid, Wavemaker
-from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Protected,
+from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Inundation,
+                                   Protected, Settle,
                                    Shifting, WallFriction, Walls)
 from sphjax.config.numerics import DensityConfig, EOSConfig, Kernels, Neighbours, Particles, Solver
 from sphjax.config.output import Output
@@ -24,7 +25,8 @@ SECTIONS = (
                       ("neighbours", Neighbours), ("solver", Solver)]),
     ("The effects' sections", [("artificial_viscosity", ArtificialViscosity), ("density_diffusion", DensityDiffusion),
                                ("walls", Walls), ("wall_friction", WallFriction), ("shifting", Shifting),
-                               ("damping", Damping), ("impulse", Impulse), ("impulse.protected", Protected)]),
+                               ("damping", Damping), ("impulse", Impulse), ("impulse.protected", Protected),
+                               ("inundation", Inundation), ("settle", Settle)]),
     ("Output", [("output", Output)]),
 )
 

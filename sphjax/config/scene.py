@@ -9,8 +9,8 @@ from pydantic import Field, field_validator, model_validator
 
 from sphjax.config.base import Model, Vec, check_len
 from sphjax.config.case import Coast, Domain, FluidBlock, Material, Solid, Wavemaker
-from sphjax.config.effects import (ArtificialViscosity, Damping, DensityDiffusion, Impulse, Shifting, WallFriction,
-                                   Walls, check_effects)
+from sphjax.config.effects import (ArtificialViscosity, Damping, DensityDiffusion, Impulse, Inundation, Settle, Shifting,
+                                   WallFriction, Walls, check_effects)
 from sphjax.config.numerics import DensityConfig, EOSConfig, Kernels, Neighbours, Particles, Solver
 from sphjax.config.output import Output
 
@@ -41,6 +41,8 @@ class SceneConfig(Model):
     shifting: Shifting = Shifting()
     damping: Damping = Damping()
     impulse: Impulse = Impulse()
+    inundation: Inundation = Inundation()
+    settle: Settle = Settle()
     wavemaker: Optional[Wavemaker] = None
     neighbours: Neighbours = Neighbours()
     solver: Solver

@@ -20,7 +20,7 @@ class Observation:
       scene, params: the scene and the params at the time of evaluation (moving walls
         where they stand).
       position: (N, D) m, mass (N,) kg, pressure (N,) Pa: the state the rates were
-        evaluated at (storage order).
+        evaluated at (storage order); velocity: (N, D) m/s at the end of the step.
       particle_id: (N,) int32, each stored particle's original index.
       rates: the rates' by-products (:class:`sphjax.rates.RatesAux`): the walls' geometry
         and each body's share of the wall forces.
@@ -36,6 +36,7 @@ class Observation:
     rates: object
     time: object
     dt: object
+    velocity: object = None
 
 
 class Observer:

@@ -19,7 +19,11 @@ the ``wall_friction`` shear included when the scene has it); F_ib dt is accumula
   split was most of the record's cost, with the box's four faces split out too).
 
 Also kept: the total impulse vector and the peak total force (with its time) of each
-part, and the peak wall pressure per bin (the largest pressure of a particle within h
+part; the **dynamic** load, the part beyond the still-water load (``still_normal``,
+``still_force``: the mean load of a companion run with the water at rest, set by the runner,
+see ``impulse.still_water``; zero without one), so that a tank at rest records none of it;
+the **onshore** load, from contacts above the still-water level (the shore above the
+still-water line, a building on it, a breakwater's emerged crest); and the peak wall pressure per bin (the largest pressure of a particle within h
 of the wall).  Units: N s for impulses, N for forces, Pa for pressures (per metre of
 span in 2D).
 
@@ -107,6 +111,31 @@ def layout(scene) -> tuple:
     return tuple(parts)
 
 
+def still_level(scene) -> float | None:
+    """The still-water level (m along the vertical axis): ``impulse.level``, else the highest
+    level of the scene's water regions, else None (no still water)."""
+    if scene.config.impulse.level is not None:
+        return float(scene.config.impulse.level)
+    levels = [b.region.level for b in scene.config.fluid if b.region.kind == "water"]
+    return float(max(levels)) if levels else None
+
+
+def has_wave(conf) -> bool:
+    """A scene with something to subtract a still-water load from: a solitary wave or a wavemaker."""
+    return ("wavemaker.piston" in conf.effects
+            or any(b.initial.type == "solitary_wave" for b in conf.fluid))
+
+
+def needs_still_water(conf) -> bool:
+    """Whether a run of ``conf`` runs a still-water companion (``impulse.still_water``)."""
+    sw = conf.impulse.still_water
+    if "impulse" not in conf.effects or conf.impulse.history:
+        return False
+    if sw == "auto":
+        return has_wave(conf)
+    return bool(sw)
+
+
 def check_parts(conf, names: list[str]) -> None:
     """The walls that ``impulse.shore`` and ``impulse.parts`` (the config section ``conf``) name
     must be among ``names``; raises ConfigError naming the key."""
@@ -170,7 +199,12 @@ class ImpulseRecord(Observer):
     ``impulse`` (P, bins, D) and ``normal_impulse`` (P, bins), N s; ``peak_pressure``
     (P, bins), Pa; ``peak_bin_force`` (P, bins), N; ``total_impulse`` (P, D), N s;
     ``peak_force`` (P,), N, and ``peak_force_time`` (P,), s; ``contact_impulse`` (N, P), the
-    normal impulse each particle dealt to each part, N s, in original particle order.
+    normal impulse each particle dealt to each part, N s, in original particle order; the
+    still-water loads ``still_normal`` (P, bins) and ``still_force`` (P, D), N (constants,
+    set before the run); the dynamic ``dynamic_normal_impulse`` (P, bins),
+    ``dynamic_impulse`` (P, D), ``peak_dynamic_force`` (P,) with its time and
+    ``peak_dynamic_bin_force`` (P, bins); the onshore ``onshore_impulse``,
+    ``peak_onshore_force`` and its time (P,).
     """
 
     name: ClassVar[str] = "impulse"
@@ -181,6 +215,10 @@ class ImpulseRecord(Observer):
         self.parts = layout(scene)
         self.recorded = recorded_bodies(scene)
         self.others = other_bodies(scene)
+        self.history = bool(scene.config.impulse.history)
+        self.filter = float(scene.config.impulse.filter)
+        level = still_level(scene)
+        self.level = -np.inf if level is None else level
 
     def init(self, n_particles: int, dtype):
         nb = max(p.n_bins for p in self.parts)
@@ -195,6 +233,20 @@ class ImpulseRecord(Observer):
             "peak_force": z(n_parts),                   # max |sum F| over time, N
             "peak_force_time": z(n_parts),              # s
             "contact_impulse": z(n_particles, n_parts),  # per particle (original order), N s
+            "still_normal": z(1, n_parts, nb),          # still-water normal force per frame and bin (runner), N
+            "still_force": z(1, n_parts, dim),          # still-water force per step on each part (runner), N
+            "dynamic_normal_impulse": z(n_parts, nb),   # sum (F.-n - still) dt per bin, N s
+            "dynamic_impulse": z(n_parts, dim),         # sum (F - still) dt per part, N s
+            "peak_dynamic_force": z(n_parts),           # max |F - still| over time, N
+            "peak_dynamic_force_time": z(n_parts),      # s
+            "peak_dynamic_bin_force": z(n_parts, nb),   # max (F.-n - still) per bin, N
+            "onshore_impulse": z(n_parts),              # normal impulse from contacts above still water, N s
+            "peak_onshore_force": z(n_parts),           # max normal force from them, N
+            "peak_onshore_force_time": z(n_parts),      # s
+            "filtered_dynamic_force": z(n_parts, dim),  # low-passed dynamic force (impulse.filter), N
+            "filtered_onshore_force": z(n_parts),       # low-passed onshore normal force, N
+            **({"force_history": z(self.scene.n_frames * self.scene.steps_per_frame, n_parts, dim),
+                "bin_history": z(self.scene.n_frames, n_parts, nb)} if self.history else {}),
         }
 
     def observe(self, obs: Observation):
@@ -237,15 +289,38 @@ class ImpulseRecord(Observer):
             bin_force = jnp.concatenate([bin_force, first(jnp.sum(force[:, -1], axis=0))])
             bin_normal = jnp.concatenate([bin_normal, first(jnp.sum(normal[:, -1]))])
             bin_p = jnp.concatenate([bin_p, first(jnp.max(wall_p[:, -1]))])
+        # contacts above the still-water level: the onshore load
+        vertical = scene.dim - 1
+        contact_z = obs.position[:, None, vertical] - d_p * n_p[..., vertical]          # (N, P)
+        onshore = jnp.sum(jnp.where(contact_z > self.level, normal, 0.0), axis=0)
         return {"bin_force": bin_force, "bin_normal": bin_normal, "bin_pressure": bin_p,
-                "part_force": jnp.sum(force, axis=0), "contact": normal}
+                "part_force": jnp.sum(force, axis=0), "contact": normal, "onshore": onshore}
 
     def accumulate(self, running, step, obs: Observation):
         dt = obs.dt
         part_force = step["part_force"]
         mag = jnp.sqrt(jnp.sum(part_force**2, axis=-1))
         new_peak = mag > running["peak_force"]
+        # this step's index and frame (the still-water run's loads at the same time)
+        k = jnp.round(obs.time / dt).astype(jnp.int32) - 1
+        frame = k // self.scene.steps_per_frame
+        hist, bins_still = running["still_force"], running["still_normal"]
+        dyn = part_force - hist[jnp.clip(k, 0, hist.shape[0] - 1)]
+        # peaks of the low-passed forces (first-order filter of time constant impulse.filter):
+        # the raw wall force carries the acoustic noise of weak compressibility
+        w = jnp.minimum(dt / self.filter, 1.0) if self.filter > 0 else 1.0
+        dyn_f = running["filtered_dynamic_force"] + w * (dyn - running["filtered_dynamic_force"])
+        dyn_mag = jnp.sqrt(jnp.sum(dyn_f**2, axis=-1))
+        new_dyn = dyn_mag > running["peak_dynamic_force"]
+        dyn_bin = step["bin_normal"] - bins_still[jnp.clip(frame, 0, bins_still.shape[0] - 1)]
+        extra = {}
+        if self.history:
+            extra = {"force_history": running["force_history"].at[k].set(part_force),
+                     "bin_history": running["bin_history"].at[frame].add(dt * step["bin_normal"])}
+        onshore = running["filtered_onshore_force"] + w * (step["onshore"] - running["filtered_onshore_force"])
+        new_on = onshore > running["peak_onshore_force"]
         return {
+            **running,                      # the constants (still-water loads) pass through
             "impulse": running["impulse"] + dt * step["bin_force"],
             "normal_impulse": running["normal_impulse"] + dt * step["bin_normal"],
             "peak_pressure": jnp.maximum(running["peak_pressure"], step["bin_pressure"]),
@@ -255,6 +330,17 @@ class ImpulseRecord(Observer):
             "peak_force_time": jnp.where(new_peak, obs.time, running["peak_force_time"]),
             "contact_impulse": running["contact_impulse"].at[obs.particle_id].add(
                 dt * step["contact"], unique_indices=True),
+            "dynamic_normal_impulse": running["dynamic_normal_impulse"] + dt * dyn_bin,
+            "dynamic_impulse": running["dynamic_impulse"] + dt * dyn,
+            "peak_dynamic_force": jnp.where(new_dyn, dyn_mag, running["peak_dynamic_force"]),
+            "peak_dynamic_force_time": jnp.where(new_dyn, obs.time, running["peak_dynamic_force_time"]),
+            "peak_dynamic_bin_force": jnp.maximum(running["peak_dynamic_bin_force"], dyn_bin),
+            "onshore_impulse": running["onshore_impulse"] + dt * step["onshore"],
+            "filtered_dynamic_force": dyn_f,
+            "filtered_onshore_force": onshore,
+            "peak_onshore_force": jnp.where(new_on, onshore, running["peak_onshore_force"]),
+            "peak_onshore_force_time": jnp.where(new_on, obs.time, running["peak_onshore_force_time"]),
+            **extra,
         }
 
     def to_dataset(self, records):
@@ -359,6 +445,13 @@ def to_dataset(scene, records):
         put("normal_impulse", rec["normal_impulse"][k], "N s", "normal impulse per bin (into the solid)")
         put("peak_pressure", rec["peak_pressure"][k], "Pa", "peak wall pressure per bin")
         put("peak_bin_force", rec["peak_bin_force"][k], "N", "peak normal force per bin")
+        if "dynamic_normal_impulse" in rec:
+            put("dynamic_normal_impulse", rec["dynamic_normal_impulse"][k], "N s",
+                "dynamic normal impulse per bin (beyond the still-water load)")
+            put("peak_dynamic_bin_force", rec["peak_dynamic_bin_force"][k], "N",
+                "peak dynamic normal force per bin (beyond the still-water load)")
+            put("still_normal_force", rec["still_normal"][:, k].mean(axis=0), "N",
+                "still-water normal force per bin (mean over the still-water run)")
     ds["total_impulse"] = xr.Variable(("part", "dim"), rec["total_impulse"],
                                       {"units": "N s", "long_name": "impulse vector on each part (sum over its bins)"})
     ds["peak_force"] = xr.Variable(("part",), rec["peak_force"], {"units": "N", "long_name": "peak |total force|"})
@@ -366,6 +459,22 @@ def to_dataset(scene, records):
     # not a time coordinate: long_name only (standard_name time would ask for a calendar epoch)
     ds["peak_force_time"] = xr.Variable(("part",), rec["peak_force_time"],
                                         {"units": "s", "long_name": "simulated time of the peak |total force|"})
+    if "dynamic_impulse" in rec:
+        ds["dynamic_impulse"] = xr.Variable(("part", "dim"), rec["dynamic_impulse"], {
+            "units": "N s", "long_name": "impulse vector beyond the still-water load on each part"})
+        ds["still_force"] = xr.Variable(("part", "dim"), rec["still_force"].mean(axis=0), {
+            "units": "N", "long_name": "still-water force vector on each part (mean over the still-water run)"})
+        ds["dynamic_normal_impulse"] = xr.Variable(("part",), rec["dynamic_normal_impulse"].sum(axis=1), {
+            "units": "N s", "long_name": "normal impulse beyond the still-water load on each part (sum over its bins)"})
+        for name, units, long in (
+                ("peak_dynamic_force", "N", "peak |force - still-water force|"),
+                ("peak_dynamic_force_time", "s", "simulated time of the peak dynamic force"),
+                ("onshore_impulse", "N s", "normal impulse from contacts above the still-water level"),
+                ("peak_onshore_force", "N", "peak normal force from contacts above the still-water level"),
+                ("peak_onshore_force_time", "s", "simulated time of the peak onshore force")):
+            ds[name] = xr.Variable(("part",), rec[name], {"units": units, "long_name": long})
+        ds["peak_pressure_max"] = xr.Variable(("part",), rec["peak_pressure"].max(axis=1), {
+            "units": "Pa", "long_name": "peak wall pressure on each part (largest over its bins)"})
     if "contact_impulse" in rec:
         ci = rec["contact_impulse"]
         ds["contact_impulse"] = xr.Variable(("particle", "part"), ci,
@@ -385,6 +494,10 @@ def to_dataset(scene, records):
         ds.attrs["other"] = ("the walls recorded together as the part 'other' (one bin, its sum): "
                              + ", ".join(scene.walls[k].name for k in other_bodies(scene)))
     ds.attrs["shore"] = _safe_shore(scene)
+    level = still_level(scene)
+    ds.attrs["still_water_level_m"] = "none" if level is None else level
+    ds.attrs["still_water_run_s"] = (float(rec["still_water_run_s"]) if "still_water_run_s" in rec
+                                     else "none: the dynamic load is the whole load")
     ds.attrs.update(cf_attrs(f"sphjax shore-impulse record of scene {scene.name}",
                              f"weakly compressible SPH, {scene.dim}D, {scene.dtype}: the wall impulse accumulated "
                              "over the run (docs/impulse.md)"))
@@ -416,14 +529,64 @@ def _surface_height(grid, x):
     return float(zs[k])
 
 
-def summary(scene, records) -> str:
-    """A few lines: total and peak impulse per part."""
+def with_still_water(records: dict, still: dict, frame_interval: float) -> dict:
+    """The zeroed running record ``records`` with the still-water loads of a companion run at
+    rest over the same horizon (its record ``still``, kept with ``impulse.history``): its force
+    on each part at every step and its mean normal force per bin over every frame, subtracted
+    from the same step's loads to give the dynamic load."""
+    out = dict(records)
+    dt = np.asarray(records["still_normal"]).dtype
+    out["still_force"] = np.asarray(still["force_history"], dt)
+    out["still_normal"] = (np.asarray(still["bin_history"], float) / frame_interval).astype(dt)
+    out["still_water_run_s"] = np.asarray(still["force_history"].shape[0], dt)   # replaced by the runner
+    return out
+
+
+def part_loads(scene, records) -> dict:
+    """Per part, the loads a coastal engineer reads (host floats): {name: {impulse, dynamic_impulse,
+    onshore_impulse (N s), peak_force, peak_dynamic_force, peak_onshore_force (N) and their
+    times (s), peak_pressure (Pa), still_force (N)}}.  Impulses are normal (into the part)."""
     rec = {k: np.asarray(v) for k, v in records.items()}
-    lines = []
+    out = {}
     for k, b in enumerate(layout(scene)):
-        tot = rec["normal_impulse"][k].sum()
-        if tot == 0 and rec["peak_force"][k] == 0:
+        d = {"impulse": float(rec["normal_impulse"][k].sum()),
+             "peak_force": float(rec["peak_force"][k]), "peak_force_time": float(rec["peak_force_time"][k]),
+             "peak_pressure": float(rec["peak_pressure"][k].max())}
+        if "dynamic_normal_impulse" in rec:
+            d.update({"dynamic_impulse": float(rec["dynamic_normal_impulse"][k].sum()),
+                      "peak_dynamic_force": float(rec["peak_dynamic_force"][k]),
+                      "peak_dynamic_force_time": float(rec["peak_dynamic_force_time"][k]),
+                      "onshore_impulse": float(rec["onshore_impulse"][k]),
+                      "peak_onshore_force": float(rec["peak_onshore_force"][k]),
+                      "peak_onshore_force_time": float(rec["peak_onshore_force_time"][k]),
+                      "still_force": float(np.linalg.norm(rec["still_force"][:, k].mean(axis=0)))})
+        out[b.name] = d
+    return out
+
+
+def summary(scene, records) -> str:
+    """A few lines per part: its normal impulse, the dynamic part of it (beyond the still-water
+    load) and the onshore part (contacts above the still-water level), peak forces with their
+    times and the peak wall pressure."""
+    per = "/m" if scene.dim == 2 else ""
+    has_still = "still_water_run_s" in records
+    level = still_level(scene)
+    lines = []
+    if "dynamic_normal_impulse" in records:
+        lines.append("loads            " + (
+            f"dynamic = beyond the still-water load (a {float(records['still_water_run_s']):g} s run at rest, step by step); "
+            if has_still else "no still-water run: dynamic = the whole load; ")
+            + ("onshore = contacts above the still-water level "
+               + (f"z = {level:g} m" if level is not None else "(none: every contact)"))
+            + (" (2D: per metre of span)" if scene.dim == 2 else ""))
+    for name, d in part_loads(scene, records).items():
+        if d["impulse"] == 0 and d["peak_force"] == 0:
             continue
-        lines.append(f"impulse {b.name:<16} normal {tot:10.4g} N s, peak bin {rec['normal_impulse'][k].max():9.4g} N s, "
-                     f"peak force {rec['peak_force'][k]:9.4g} N at t = {rec['peak_force_time'][k]:.3g} s")
+        lines.append(f"impulse {name:<16} normal {d['impulse']:10.4g} N s{per}, peak force {d['peak_force']:9.4g} N{per} "
+                     f"at t = {d['peak_force_time']:.3g} s, peak pressure {d['peak_pressure'] / 1e3:.3g} kPa")
+        if "dynamic_impulse" in d:
+            lines.append(f"        {'':<16} dynamic {d['dynamic_impulse']:9.4g} N s{per}, peak dynamic force "
+                         f"{d['peak_dynamic_force']:9.4g} N{per} at t = {d['peak_dynamic_force_time']:.3g} s"
+                         + (f"; onshore {d['onshore_impulse']:9.4g} N s{per}, peak {d['peak_onshore_force']:.4g} "
+                            f"N{per} at t = {d['peak_onshore_force_time']:.3g} s" if d["onshore_impulse"] else ""))
     return "\n".join(lines)
