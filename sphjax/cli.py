@@ -133,8 +133,12 @@ def _free_memory() -> int | None:
 
 def cmd_plot(args) -> int:
     from sphjax.config import ConfigError
-    from sphjax.post.plot import animate, impulse_heatmap, snapshot
+    from sphjax.post.plot import animate, impulse_heatmap, inundation_map, snapshot
     try:
+        if args.field == "inundation":
+            out = inundation_map(args.run_dir, args.out)
+            print(f"wrote {out}")
+            return 0
         if args.field == "impulse":
             out = impulse_heatmap(args.run_dir, None, args.out)
             print(f"wrote {out}")
@@ -255,7 +259,7 @@ def cmd_compare(args) -> int:
     from sphjax.observers import impulse
     from sphjax.post import compare
     from sphjax.post.io import write_netcdf
-    from sphjax.post.plot import impulse_heatmap, snapshot
+    from sphjax.post.plot import impulse_heatmap, inundation_map, snapshot
     from sphjax.rundir import RunFolder, check_out, mark
     from sphjax.runner import still_water_load
     from sphjax.scene import build_scene
@@ -323,6 +327,8 @@ def cmd_compare(args) -> int:
             bins[label].append(np.asarray(result.records["dynamic_normal_impulse"][kpart][:nb], float))
             if k == 0:
                 impulse_heatmap(run_dir, shore)
+                if result.observations.get("inundation"):
+                    inundation_map(run_dir)
                 t_peak = float(result.records["peak_dynamic_force_time"][kpart])
                 for field in ("pressure", "velocity"):
                     snapshot(run_dir, field, time=t_peak)
@@ -404,8 +410,10 @@ def main(argv=None) -> int:
     q = sub.add_parser("plot", help="draw a field of a finished run")
     q.add_argument("run_dir")
     q.add_argument("--field", default="pressure",
-                   choices=["pressure", "velocity", "density", "neighbour_count", "viscous_force", "impulse"],
-                   help="a particle field, or impulse: the shore-impulse heatmap from impulse.nc")
+                   choices=["pressure", "velocity", "density", "neighbour_count", "viscous_force", "impulse",
+                            "inundation"],
+                   help="a particle field; impulse: the shore-impulse heatmap (dynamic where recorded); "
+                        "inundation: the inundation record (depth, speed, h U^2, run-up) from impulse.nc")
     q.add_argument("--time", type=float, default=None, help="simulated time of the snapshot, s (default: last)")
     q.add_argument("--animate", action="store_true", help="write a GIF (or --out x.mp4) of the whole run")
     q.add_argument("--out", default=None, help="output file")

@@ -64,6 +64,10 @@ class Result:
             ds.attrs.update(parts[1].attrs)
         if self.stats.get("stopped"):
             ds.attrs["stopped"] = self.stats["stopped"]
+        from sphjax.froude import scale_of
+        scale = scale_of(self.scene.config)
+        if scale is not None:
+            ds = _prototype_variables(ds, self.scene, scale)
         return ds
 
     def to_xarray(self):
@@ -97,6 +101,10 @@ class Result:
         if self.observations.get("inundation"):
             from sphjax.observers.inundation import summary as inundation_summary
             lines.append(inundation_summary(s, self.observations["inundation"]))
+        from sphjax.froude import summary as prototype_summary
+        proto = prototype_summary(s, self.records, self.observations.get("inundation"))
+        if proto:
+            lines.append(proto)
         if st.get("jitter"):
             lines.append(f"jitter           initial positions jittered by {st['jitter'][0]:g} dx (seed {st['jitter'][1]})")
         if st.get("stopped"):
@@ -104,6 +112,26 @@ class Result:
         if self.error:
             lines.append(f"STOPPED          {self.error}")
         return "\n".join(lines)
+
+
+def _prototype_variables(ds, scene, scale: float):
+    """``ds`` with prototype-scale copies (``prototype_<name>``) of its per-part loads and
+    inundation scalars, for a Froude-scaled scene."""
+    import xarray as xr
+
+    from sphjax.froude import to_prototype, unit
+    dim = scene.dim
+    quantities = {"dynamic_normal_impulse": "impulse", "peak_dynamic_force": "force", "peak_dynamic_force_time": "time",
+                  "onshore_impulse": "impulse", "peak_onshore_force": "force", "peak_pressure_max": "pressure",
+                  "run_up": "length", "run_up_x": "length", "run_up_time": "time", "inundation_limit": "length"}
+    for name, q in quantities.items():
+        if name in ds:
+            v = ds[name]
+            ds[f"prototype_{name}"] = xr.Variable(v.dims, to_prototype(np.asarray(v.values, float), q, dim, scale), {
+                "units": unit(q, dim).replace("/m", " m-1").replace("^3/s^2", "3 s-2").replace("m/s", "m s-1"),
+                "long_name": f"{v.attrs.get('long_name', name)}, at prototype scale"})
+    ds.attrs["froude_scale"] = scale
+    return ds
 
 
 def still_water_scene(scene: Scene) -> Scene | None:

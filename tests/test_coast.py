@@ -103,3 +103,45 @@ def test_bundled_coasts_load_from_any_folder(tmp_path, monkeypatch):
     scene = sphjax.load_scene(_scene_file(tmp_path, {"profile": "synolakis_beach.csv"}, level=0.1))
     x = scene.initial_position
     assert 3.285 - 0.5 < x[:, 0].max() < 3.285           # shoreline of the 1:19.85 beach (dx = 0.02 m)
+
+
+def _gebco(tmp_path):
+    """A GEBCO-style raster: elevation(lat, lon) in m with CF attributes, a shelf rising from
+    -40 m to +20 m eastwards across 0.02 degrees of longitude, with an irregular bed."""
+    lon = np.linspace(10.0, 10.04, 81)
+    lat = np.linspace(45.0, 45.02, 41)
+    rng = np.random.default_rng(3)
+    z = -40.0 + 60.0 * (lon[None, :] - 10.0) / 0.04 + rng.normal(0, 1.5, (lat.size, lon.size))
+    ds = xr.Dataset({"elevation": (("lat", "lon"), z, {"units": "m", "standard_name": "height_above_mean_sea_level"})},
+                    coords={"lat": ("lat", lat, {"units": "degrees_north"}), "lon": ("lon", lon, {"units": "degrees_east"})})
+    ds.to_netcdf(tmp_path / "gebco.nc")
+
+
+def test_gebco_window_is_cropped_resampled_and_froude_scaled(tmp_path, capsys):
+    """A lon/lat window of a GEBCO-style raster, resampled to 20 m cells and placed at 1:1000:
+    the derived domain is the window's size in metres times the scale, and the summary gives
+    the prototype's quantities."""
+    _gebco(tmp_path)
+    coast = {"raster": "gebco.nc", "slice_y": 0.5, "window": {"lon": [10.01, 10.03], "lat": [45.005, 45.015]},
+             "cell": 20.0, "froude_scale": 0.001}
+    scene = sphjax.load_scene(_scene_file(tmp_path, coast, level=0.0, particles={"spacing": 0.002},
+                                          solver={"t_end": 0.01, "frame_interval": 0.01}))
+    width = 6371000.0 * np.cos(np.deg2rad(45.01)) * np.deg2rad(0.02)       # m of prototype
+    assert scene.upper[0] - scene.lower[0] == pytest.approx(width * 1e-3, rel=0.02)
+    assert -0.03 < scene.lower[1] < -0.015                  # the window's deepest bed, -25 m +- the noise, /1000
+    res = sphjax.run(scene)
+    text = res.summary()
+    assert "prototype        Froude scale 1:1000" in text
+
+
+@pytest.mark.parametrize("window, match", [
+    ({"lon": [9.0, 10.01]}, r"coast\.window\.lon: \[9, 10\.01\] is outside the raster's lon range"),
+    ({"x": [0.0, 100.0]}, r"coast\.window\.x: the raster .* is geographic"),
+    ({"lon": [10.0, 10.0004]}, r"coast\.window\.lon: .* holds 1 of the raster's cells"),
+    ({"lon": [10.0, 10.01]}, r"no shoreline in the domain"),                    # all under water
+])
+def test_bad_windows_name_the_key(tmp_path, window, match):
+    _gebco(tmp_path)
+    coast = {"raster": "gebco.nc", "slice_y": 0.5, "window": window, "froude_scale": 0.001}
+    with pytest.raises(ConfigError, match=match):
+        sphjax.load_scene(_scene_file(tmp_path, coast, level=0.0, particles={"spacing": 0.002}))

@@ -495,6 +495,19 @@ def test_compare_of_a_scene_without_the_impulse_record(cwd, capsys):
              "breakwater")
 
 
+@pytest.mark.parametrize("args,words", [
+    (["--members", "0"], ["--members"]),
+    (["--members", "2", "--jitter", "0.9"], ["--jitter"]),
+    (["--members", "2", "--jitter", "0"], ["--jitter"]),
+    (["--set", "inundation.ground=pier", "--set", "effects=[gravity, pressure, walls, impulse, inundation]"],
+     ["inundation.ground", "pier"]),
+    (["--set", "impulse.filter=-1"], ["impulse.filter"]),
+], ids=["no_members", "jitter_too_large", "no_jitter", "ground", "filter"])
+def test_bad_compare_options(args, words, cwd, capsys):
+    _refused(["compare", "breakwater_flume_2d", "--without", "breakwater", "--out", "cmp", *args], cwd, capsys,
+             *words)
+
+
 def test_unknown_command(cwd, capsys):
     _refused(["rnu", "dam_break_2d"], cwd, capsys, "rnu")
 

@@ -212,7 +212,8 @@ def test_piston_wavemaker_impulse_balances_and_gives_the_wave_its_momentum():
                                # the quintic spline since 2026-12-18: the balance holds as well, but
                                # its paddle / floor split differs, paddle - far = 7.49 > dP_x 7.46)
                                "kernels.default=wendland_c2", "effects=" + json.dumps(effects),
-                               'impulse.parts=["wavemaker", "domain.upper.0"]'])
+                               'impulse.parts=["wavemaker", "domain.upper.0"]',
+                               "impulse.still_water=false"])     # the whole load: no still-water run needed
     result = sphjax.run(scene)
     total, expected = _balance(scene, result)
     T = result.frames["time"][-1]

@@ -113,3 +113,27 @@ OUT = Path("design")
     assert protected["start"] > 1.0
     assert protected["start"] == pytest.approx(float(ds.impulse[0]), rel=1e-3)
     assert ns["summary"]["best_impulse"] <= float(ds.impulse[0])
+
+
+@pytest.mark.slow
+def test_real_coast_notebook(tmp_path, monkeypatch):
+    """The GEBCO-style window at 1:1000 and dx = 5 mm (d/dx = 5) to t = 3.5 s: the wave reaches
+    the land, and the prototype quantities are the model's scaled by Froude's laws."""
+    monkeypatch.chdir(tmp_path)
+    ns = run_notebook(NOTEBOOKS / "03_real_coast.ipynb", """
+from pathlib import Path
+SPACING = 0.005
+T_END = 3.5
+SCALE = 0.001
+WAVE_HEIGHT = 12.0
+RASTER = Path("gebco_like.nc")
+OUT = Path("run")
+""")
+    imp = ns["imp"]
+    assert ns["run_up"] > 0 and np.isfinite(ns["limit"])               # the run-up wetted the land
+    onshore = float(imp["onshore_impulse"].sel(part="coast"))
+    assert onshore > 0
+    np.testing.assert_allclose(float(imp["prototype_onshore_impulse"].sel(part="coast")),
+                               onshore / 0.001 ** 2.5 * 1e-3, rtol=1e-6)   # N s/m -> kN s/m at s^(5/2)
+    np.testing.assert_allclose(ns["run_up"], float(imp["run_up"]) / 0.001, rtol=1e-6)
+    assert ns["INUNDATION"].is_file() and ns["IMPACT"].is_file()

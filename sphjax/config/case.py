@@ -71,12 +71,34 @@ class Solid(Model):
     shape: SolidShape = Field(description="its shape")
 
 
+class Window(Model):
+    """A crop of a raster, in its own coordinates: ``lon``/``lat`` (degrees) of a geographic
+    raster, or ``x``/``y`` (its own units, m) of a projected one; each [low, high]."""
+    lon: Optional[list[float]] = None
+    lat: Optional[list[float]] = None
+    x: Optional[list[float]] = None
+    y: Optional[list[float]] = None
+
+    @model_validator(mode="after")
+    def _pairs(self):
+        for k in ("lon", "lat", "x", "y"):
+            v = getattr(self, k)
+            if v is not None and (len(v) != 2 or not v[0] < v[1]):
+                raise ValueError(f"{k}: give [low, high] with low < high (got {v})")
+        if (self.lon is not None or self.lat is not None) and (self.x is not None or self.y is not None):
+            raise ValueError("give lon/lat (a geographic raster) or x/y (a projected one), not both")
+        return self
+
+
 class Coast(Model):
     """A coastline solid from exactly one of a triangle ``mesh`` (STL/OBJ/PLY/GLB, 3D),
-    an elevation ``raster`` (netCDF; in 2D take the cross-shore ``slice_y``), or a
-    cross-shore ``profile`` CSV of (x, z) (2D).  The model is scaled by ``scale``,
-    moved to the origin, then shifted by ``offset``; its SDF is sampled on a grid of
-    spacing ``sdf_spacing`` (default: the particle spacing)."""
+    an elevation ``raster`` (netCDF, e.g. GEBCO's ``elevation(lat, lon)``; in 2D take the
+    cross-shore ``slice_y``), or a cross-shore ``profile`` CSV of (x, z) (2D).  A raster can be
+    cropped to a ``window`` and resampled to cells of ``cell`` m (prototype).  The model is
+    scaled by ``scale`` (and by ``froude_scale``, the model/prototype length ratio, e.g.
+    0.002 for 1:500: summaries then also give prototype quantities), moved to the origin,
+    then shifted by ``offset``; its SDF is sampled on a grid of spacing ``sdf_spacing``
+    (default: the particle spacing)."""
     name: str = "coast"
     mesh: Optional[str] = None
     raster: Optional[str] = None
@@ -87,12 +109,18 @@ class Coast(Model):
     offset: Optional[Vec] = None
     repair: bool = False
     sdf_spacing: Optional[float] = Field(None, gt=0)
+    window: Optional[Window] = Field(None, description="raster crop (lon/lat or x/y)")
+    cell: Optional[float] = Field(None, gt=0, description="resample the raster to cells of this size, m (prototype)")
+    froude_scale: Optional[float] = Field(None, gt=0, le=1.0, description=(
+        "model/prototype length ratio of a Froude-scaled model (e.g. 0.002 = 1:500)"))
 
     @model_validator(mode="after")
     def _one_source(self):
         given = [k for k in ("mesh", "raster", "profile") if getattr(self, k)]
         if len(given) != 1:
             raise ValueError("give exactly one of mesh, raster or profile")
+        if (self.window is not None or self.cell is not None) and not self.raster:
+            raise ValueError("window and cell crop and resample a raster: this coast has none")
         return self
 
 

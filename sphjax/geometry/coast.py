@@ -47,7 +47,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
     coast = coast.model_copy(update={k: resolve_data_path(getattr(coast, k))
                                      for k in ("mesh", "raster", "profile") if getattr(coast, k)})
     h = coast.sdf_spacing or spacing
-    scale = np.broadcast_to(np.asarray(coast.scale, float), (3,))
+    scale = np.broadcast_to(np.asarray(coast.scale, float), (3,)) * (coast.froude_scale or 1.0)
     offset = np.zeros(dim) if coast.offset is None else np.asarray(coast.offset, float)
     if coast.mesh:
         mesh = load_mesh(coast.mesh, scale=scale, repair=coast.repair)
@@ -58,7 +58,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
         sampler = lambda lo_, hi_: mesh_grid_sdf(mesh, h, lo_, hi_)
         zmin = lo[2]
     elif coast.raster:
-        x, y, z = load_raster(coast.raster, coast.variable)
+        x, y, z = load_raster(coast.raster, coast.variable, window=coast.window, cell=coast.cell)
         x, y, z = x * scale[0], y * scale[1], z * scale[2]
         source = coast.raster
         if dim == 3:
@@ -95,7 +95,7 @@ def build_coast(coast, dim: int, spacing: float, padding: float, domain=None, wa
                                     f"[{zmin:.3g}, {ground_top:.3g}] m, which does not cross the water "
                                     f"level {water_level:g} m")
         else:
-            check_shoreline(z, water_level, source)
+            check_shoreline(z, water_level, source + (" (coast.window)" if coast.window is not None else ""))
     if domain is None:
         lower, upper = lo, hi.copy()
         upper[-1] = max(ground_top, water_level if water_level is not None else ground_top) + headroom

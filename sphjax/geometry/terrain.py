@@ -15,16 +15,18 @@ EARTH_RADIUS = 6_371_000.0  # m
 ELEVATION_NAMES = ("elevation", "z", "Band1", "depth", "topo", "bathymetry")
 
 
-def load_raster(path, variable: str | None = None):
-    """Read an elevation raster with xarray.
+def load_raster(path, variable: str | None = None, window=None, cell: float | None = None):
+    """Read an elevation raster with xarray, cropped to ``window`` (a ``config.Window``: lon/lat
+    degrees or x/y in the raster's units) and resampled (bilinear) to cells of ``cell`` m.
 
     Returns:
       (x, y, elevation): (nx,), (ny,) coordinates in m (lon/lat are projected about the
       raster's centre, equirectangular) and (ny, nx) elevation in m (positive up).
 
     Raises:
-      GeometryError naming the file: missing file, no 2D elevation variable, or
-      coordinates that are not 1D and monotonic.
+      GeometryError naming the file: missing file, no 2D elevation variable,
+      coordinates that are not 1D and monotonic, or a window outside the raster or holding
+      fewer than 2 x 2 of its cells (naming the key coast.window.<axis>).
     """
     import xarray as xr
 
@@ -60,6 +62,8 @@ def load_raster(path, variable: str | None = None):
                                 f"monotonic, but it turns at index {k} ({c[k - 1 if k else 0]:g} then {c[k]:g})")
     if not np.any(np.isfinite(z)):
         raise GeometryError(f"raster file {str(path)!r}: the elevation {names[0]!r} holds no finite value")
+    if window is not None:
+        x, y, z = _crop(path, x, y, z, window, geographic)
     if geographic:
         lat0 = np.deg2rad(0.5 * (y.min() + y.max()))
         x = EARTH_RADIUS * np.cos(lat0) * np.deg2rad(x - x.min())
@@ -68,7 +72,44 @@ def load_raster(path, variable: str | None = None):
         x, z = x[::-1], z[:, ::-1]
     if y[0] > y[-1]:
         y, z = y[::-1], z[::-1, :]
-    return x - x[0], y - y[0], np.where(np.isfinite(z), z, np.nanmin(z))
+    x, y, z = x - x[0], y - y[0], np.where(np.isfinite(z), z, np.nanmin(z))
+    if cell is not None:
+        from scipy.interpolate import RegularGridInterpolator
+        nx, ny = max(int(round(x[-1] / cell)), 1) + 1, max(int(round(y[-1] / cell)), 1) + 1
+        xs, ys = np.linspace(0, x[-1], nx), np.linspace(0, y[-1], ny)
+        f = RegularGridInterpolator((y, x), z)
+        yy, xx = np.meshgrid(ys, xs, indexing="ij")
+        z = f(np.stack([yy.ravel(), xx.ravel()], axis=1)).reshape(ny, nx)
+        x, y = xs, ys
+    return x, y, z
+
+
+def _crop(path, x, y, z, window, geographic: bool):
+    """The raster inside ``window``; errors name the key coast.window.<axis>."""
+    keys = ("lon", "lat") if geographic else ("x", "y")
+    other = ("x", "y") if geographic else ("lon", "lat")
+    for k in other:
+        if getattr(window, k) is not None:
+            raise GeometryError(f"coast.window.{k}: the raster {str(path)!r} is "
+                                f"{'geographic (lon/lat)' if geographic else 'projected (x/y)'}; "
+                                f"give the window as {keys[0]}/{keys[1]}")
+    for k, c, axis in ((keys[0], x, 1), (keys[1], y, 0)):
+        w = getattr(window, k)
+        if w is None:
+            continue
+        lo, hi = min(c[0], c[-1]), max(c[0], c[-1])
+        if w[0] < lo - 1e-9 * abs(hi - lo) or w[1] > hi + 1e-9 * abs(hi - lo):
+            raise GeometryError(f"coast.window.{k}: [{w[0]:g}, {w[1]:g}] is outside the raster's {k} range "
+                                f"[{lo:g}, {hi:g}] ({str(path)!r})")
+        sel = (c >= w[0]) & (c <= w[1])
+        if sel.sum() < 2:
+            raise GeometryError(f"coast.window.{k}: [{w[0]:g}, {w[1]:g}] holds {int(sel.sum())} of the raster's "
+                                f"cells along {k} ({str(path)!r}); give a window at least two cells wide")
+        if axis == 1:
+            x, z = x[sel], z[:, sel]
+        else:
+            y, z = y[sel], z[sel, :]
+    return x, y, z
 
 
 def check_shoreline(z, water_level: float, source: str):

@@ -78,10 +78,12 @@ def change(a: np.ndarray, b: np.ndarray) -> dict:
     sb = b.std(ddof=1) if b.size > 1 else float("nan")
     if abs(mb) < 1e-12 * max(abs(ma), 1e-300) or mb == 0:
         return {"mean_a": ma, "mean_b": mb, "sd_a": sa, "sd_b": sb, "change": float("nan"), "se": float("nan"),
-                "p": float("nan")}
+                "p": float("nan"), "diff": ma - mb, "diff_se": float("nan")}
     r = ma / mb
     se = abs(r) * math.sqrt((sa**2 / a.size) / ma**2 + (sb**2 / b.size) / mb**2) if (a.size > 1 and b.size > 1
                                                                                        and ma != 0) else float("nan")
+    diff = ma - mb
+    diff_se = math.sqrt(sa**2 / a.size + sb**2 / b.size) if (a.size > 1 and b.size > 1) else float("nan")
     p = float("nan")
     if a.size > 1 and b.size > 1:
         if sa == 0 and sb == 0:
@@ -89,12 +91,30 @@ def change(a: np.ndarray, b: np.ndarray) -> dict:
         else:
             from scipy.stats import ttest_ind
             p = float(ttest_ind(a, b, equal_var=False).pvalue)
-    return {"mean_a": ma, "mean_b": mb, "sd_a": sa, "sd_b": sb, "change": r - 1.0, "se": se, "p": p}
+    return {"mean_a": ma, "mean_b": mb, "sd_a": sa, "sd_b": sb, "change": r - 1.0, "se": se, "p": p,
+            "diff": diff, "diff_se": diff_se}
 
 
-def sentence(structure: str, words: str, c: dict, n_a: int, n_b: int) -> str:
+#: measures that are positions: their change is a distance, not a ratio
+POSITIONS = ("inundation_limit",)
+
+
+def _tail(c: dict, n_a: int, n_b: int) -> str:
+    members = f"{n_a} members each" if n_a == n_b else f"{n_a} and {n_b} members"
+    if np.isfinite(c["p"]):
+        return f"({members}; {'significant' if c['p'] < SIGNIFICANCE else 'not significant'}, p = {c['p']:.2g})"
+    return "(one member each: no spread, so its significance is unknown; use --members 4)"
+
+
+def sentence(structure: str, words: str, c: dict, n_a: int, n_b: int, position: bool = False) -> str:
     """One plain line: "the breakwater cuts the <measure> by 41 % ± 4 % (4 members each;
-    significant, p = 0.002)"."""
+    significant, p = 0.002)"; for a position (``position``), the distance it moves landward
+    (+x) or seaward."""
+    if position:
+        way = "landward" if c["diff"] > 0 else "seaward"
+        err = f" ± {abs(c['diff_se']) * 100:.2g} cm" if np.isfinite(c["diff_se"]) else ""
+        return (f"the {structure} moves the {words} {abs(c['diff']) * 100:.2g} cm{err} {way} "
+                f"{_tail(c, n_a, n_b)}")
     if not np.isfinite(c["change"]):
         return f"the {words}: {c['mean_a']:.4g} with the {structure}, {c['mean_b']:.4g} without (no relative change: zero without)"
     pct = 100 * abs(c["change"])
@@ -102,12 +122,7 @@ def sentence(structure: str, words: str, c: dict, n_a: int, n_b: int) -> str:
     if pct < 0.05:
         verb, pct = "leaves", 0.0
     err = f" ± {100 * c['se']:.2g} %" if np.isfinite(c["se"]) else ""
-    members = f"{n_a} members each" if n_a == n_b else f"{n_a} and {n_b} members"
-    if np.isfinite(c["p"]):
-        sig = "significant" if c["p"] < SIGNIFICANCE else "not significant"
-        tail = f"({members}; {sig}, p = {c['p']:.2g})"
-    else:
-        tail = "(one member each: no spread, so its significance is unknown; use --members 4)"
+    tail = _tail(c, n_a, n_b)
     if verb == "leaves":
         return f"the {structure} leaves the {words} unchanged {tail}"
     return f"the {structure} {verb} the {words} by {pct:.1f} %{err} {tail}"
@@ -137,17 +152,21 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
         b = np.array([m[k] for m in members[b_lab]])
         words, units = describe(k, dim)
         c = change(a, b)
-        rows.append({"key": k, "words": words, "units": units, **c, "sentence": sentence(structure, words, c, n_a, n_b)})
+        rows.append({"key": k, "words": words, "units": units, **c,
+                     "sentence": sentence(structure, words, c, n_a, n_b, position=k in POSITIONS)})
     width = max(len(r["words"]) + len(r["units"]) for r in rows) + 4 if rows else 30
     lines = [f"{'measure [units]':<{width}}{'with':>22}{'without':>22}{'change':>18}{'p':>8}"]
     pm = lambda m, s: f"{m:.4g} ± {s:.2g}" if np.isfinite(s) else f"{m:.4g}"
     for r in rows:
         ch = f"{100 * r['change']:+.1f} %" + (f" ± {100 * r['se']:.2g}" if np.isfinite(r["se"]) else "")
+        if r["key"] in POSITIONS:
+            ch = f"{100 * r['diff']:+.2g} cm" + (f" ± {100 * r['diff_se']:.2g}" if np.isfinite(r["diff_se"]) else "")
+            r = {**r, "change": 0.0}
         lines.append(f"{r['words'] + ' [' + r['units'] + ']':<{width}}{pm(r['mean_a'], r['sd_a']):>22}"
                      f"{pm(r['mean_b'], r['sd_b']):>22}{ch if np.isfinite(r['change']) else 'n/a':>18}"
                      f"{r['p']:>8.2g}")
-    lines.append("(mean ± standard deviation over the members; change = with / without - 1 ± its standard error; "
-                 f"p: Welch's t-test, significant below {SIGNIFICANCE:g})")
+    lines.append("(mean ± standard deviation over the members; change = with / without - 1 ± its standard error "
+                 f"(positions: with - without); p: Welch's t-test, significant below {SIGNIFICANCE:g})")
     only = [k for k in members[a_lab][0] if k.startswith(f"{structure}:")]
     if only:
         lines.append(f"loads on the {structure} itself (with it only): " + "; ".join(
@@ -182,7 +201,8 @@ def dataset(structure: str, labels: tuple, members: dict, rows: list, dim: int, 
         ds.coords["measure"] = ("measure", [r["key"].replace(":", "__") for r in rows])
         for name, long in (("mean_a", "mean with"), ("mean_b", "mean without"), ("sd_a", "standard deviation with"),
                            ("sd_b", "standard deviation without"), ("change", "relative change (with / without - 1)"),
-                           ("se", "standard error of the relative change"), ("p", "Welch's t-test p-value")):
+                           ("se", "standard error of the relative change"), ("diff", "difference (with - without)"),
+                           ("diff_se", "standard error of the difference"), ("p", "Welch's t-test p-value")):
             ds[f"report_{name}"] = xr.Variable(("measure",), np.array([r[name] for r in rows], float),
                                                {"long_name": long, "units": "1"})
     if bins:

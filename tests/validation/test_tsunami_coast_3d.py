@@ -33,7 +33,8 @@ def _ground():
 
 @pytest.fixture(scope="module")
 def scene():
-    return sphjax.load_scene(CONFIG, ["particles.spacing=0.04", "solver.t_end=0.1"])
+    # (no still-water run: the stability of the wave run is the point here)
+    return sphjax.load_scene(CONFIG, ["particles.spacing=0.04", "solver.t_end=0.1", "impulse.still_water=false"])
 
 
 def test_bundled_mesh_matches_its_generator():

@@ -28,7 +28,7 @@ material: {rest_density: 1000.0}
 eos: {type: tait, gamma: 7.0, max_speed: 1.3}             # c0 = 13 m/s
 kernels: {default: wendland_c2}
 density: {method: continuity}
-effects: [gravity, pressure, viscosity.artificial, density_diffusion.molteni, walls, impulse]
+effects: [gravity, pressure, viscosity.artificial, density_diffusion.molteni, walls, impulse, inundation]
 gravity: [0.0, 0.0, -9.81]
 artificial_viscosity: {alpha: 0.02}
 density_diffusion: {delta: 0.1}
