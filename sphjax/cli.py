@@ -297,7 +297,6 @@ def cmd_compare(args) -> int:
     mark(out, "comparison")
     members = {}
     bins = {}
-    walls = {}
     seeds = [args.seed + k for k in range(args.members)]
     for label, scene in scenes.items():
         for note in scene.notes:
@@ -333,7 +332,6 @@ def cmd_compare(args) -> int:
                 for field in ("pressure", "velocity"):
                     snapshot(run_dir, field, time=t_peak)
                 snapshot(run_dir, "neighbour_count")
-        walls[label] = scene
     text, rows = compare.report(args.without, labels, members, scenes[labels[0]].dim, shore)
     header = (f"{conf.name}: the loads on {shore!r} (the shore), with and without {args.without!r}, "
               f"{args.members} member(s) each" + (f" (lattices jittered by {args.jitter:g} dx, seeds {seeds[0]}-"

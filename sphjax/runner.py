@@ -191,8 +191,8 @@ def _with_still_water(scene, records: dict, still: dict) -> dict:
             bins[:, i, :n] = bh[:, j, :n]
     out = dict(records)
     rec = with_still_water({k: np.asarray(v) for k, v in records["impulse"].items()},
-                           {"force_history": force, "bin_history": bins}, scene.config.solver.frame_interval)
-    rec["still_water_run_s"] = np.asarray(still["duration"], rec["still_normal"].dtype)
+                           {"force_history": force, "bin_history": bins}, scene.config.solver.frame_interval,
+                           still["duration"])
     out["impulse"] = rec
     return out
 

@@ -529,16 +529,16 @@ def _surface_height(grid, x):
     return float(zs[k])
 
 
-def with_still_water(records: dict, still: dict, frame_interval: float) -> dict:
+def with_still_water(records: dict, still: dict, frame_interval: float, duration: float) -> dict:
     """The zeroed running record ``records`` with the still-water loads of a companion run at
     rest over the same horizon (its record ``still``, kept with ``impulse.history``): its force
     on each part at every step and its mean normal force per bin over every frame, subtracted
-    from the same step's loads to give the dynamic load."""
+    from the same step's loads to give the dynamic load; ``duration``: the companion's length, s."""
     out = dict(records)
     dt = np.asarray(records["still_normal"]).dtype
     out["still_force"] = np.asarray(still["force_history"], dt)
     out["still_normal"] = (np.asarray(still["bin_history"], float) / frame_interval).astype(dt)
-    out["still_water_run_s"] = np.asarray(still["force_history"].shape[0], dt)   # replaced by the runner
+    out["still_water_run_s"] = np.asarray(duration, dt)
     return out
 
 
