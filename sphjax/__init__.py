@@ -9,6 +9,7 @@ Typical use::
 For differentiation, the pure functions of ``sim = sphjax.build(scene)``: ``sim.init()``,
 ``sim.step_fn``, ``sim.frame_fn``, ``sim.rollout_fn``.
 """
+from sphjax import _clock  # noqa: F401  (first: it notes when the import began)
 from sphjax.config import ConfigError, SceneConfig, load_config, parse_config
 from sphjax.errors import GeometryError, SimulationUnstable
 from sphjax.params import Params

@@ -120,6 +120,8 @@ def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: 
         calls.append((step.wall, step.cpu, step.rebuilds))
         state, nbrs, records = step.state, step.nbrs, step.records
     compile_time, reallocations = driver.compile_time, driver.reallocations
+    memory = program_memory(driver.program(state, nbrs, records, 1))
+    device_peak = device_peak_bytes()
     timed = calls[1:]
     walls = [c[0] for c in timed]
     med = statistics.median(walls)
@@ -134,19 +136,41 @@ def bench_case(dim: int, n_target: int, repeats: int, steps: int | None, quick: 
         "partners_per_row": int(nbrs.j.shape[1]) if nbrs.i is None else None,
         "pairs": int(nbrs.n_pairs), "pair_slots": nbrs.capacity, "reallocations": reallocations,
         "skin_h": scene.config.neighbours.skin, "format": scene.config.neighbours.format,
+        "cores": statistics.median(c[1] for c in timed) / med,
+        "pairs_per_particle": int(nbrs.n_pairs) / n,
+        "memory_bytes": memory, "bytes_per_particle": memory / n,
+        "device_peak_bytes": device_peak,
     }
+
+
+def program_memory(compiled) -> int:
+    """Bytes one compiled call holds at its peak, from XLA's memory analysis: its arguments
+    (state, neighbour list, records), outputs not aliased to them, and temporaries."""
+    m = compiled.memory_analysis()
+    if m is None:
+        return 0
+    return int(m.argument_size_in_bytes + m.output_size_in_bytes - m.alias_size_in_bytes + m.temp_size_in_bytes)
+
+
+def device_peak_bytes() -> int | None:
+    """The device's peak memory in use so far (bytes; GPUs), or None where the backend keeps no
+    count (CPU)."""
+    stats = jax.devices()[0].memory_stats()
+    return int(stats["peak_bytes_in_use"]) if stats and "peak_bytes_in_use" in stats else None
 
 
 def markdown(rows: list[dict]) -> str:
     """The results as a markdown table."""
-    head = ("| case | particles | steps/call | M particle-steps/s (median) | best | wall s/call | "
-            "CPU s/call | compile s | rebuild every | pairs / slots | re-allocations |")
+    head = ("| case | particles | steps/call | M particle-steps/s (median) | best | cores (CPU s / wall s) | "
+            "pairs / particle | wall s/call | compile s | rebuild every | pairs / slots | memory, bytes / particle "
+            "| re-allocations |")
     lines = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for r in rows:
         lines.append(f"| {r['case']} ({r['dtype']}) | {r['particles']} | {r['steps']} | "
-                     f"**{r['mpsteps_per_s']:.2f}** | {r['mpsteps_per_s_best']:.2f} | {r['median_s']:.3f} | "
-                     f"{r['cpu_s']:.3f} | {r['compile_s']:.1f} | {r['steps_per_rebuild']:.1f} steps | "
-                     f"{r['pairs']} / {r['pair_slots']} | {r['reallocations']} |")
+                     f"**{r['mpsteps_per_s']:.2f}** | {r['mpsteps_per_s_best']:.2f} | {r['cores']:.2f} | "
+                     f"{r['pairs_per_particle']:.1f} | {r['median_s']:.3f} | {r['compile_s']:.1f} | "
+                     f"{r['steps_per_rebuild']:.1f} steps | {r['pairs']} / {r['pair_slots']} | "
+                     f"{r['bytes_per_particle']:,.0f} | {r['reallocations']} |")
     return "\n".join(lines)
 
 
@@ -228,14 +252,20 @@ def main(argv=None) -> int:
             failed.append(f"{dim}D, ~{n} particles: {e}")
             continue
         r = rows[-1]
-        print(f"  -> {r['mpsteps_per_s']:.2f} M particle-steps/s (compile {r['compile_s']:.1f} s)")
+        print(f"  -> {r['mpsteps_per_s']:.2f} M particle-steps/s on {r['cores']:.2f} cores, "
+              f"{r['pairs_per_particle']:.1f} pairs per particle (compile {r['compile_s']:.1f} s)")
     print()
     if not rows:
         return 1
     print(markdown(rows))
     speeds = sorted({round(r["initial_speed"], 3) for r in rows})
     print(f"\nmedian of {repeats} calls after one warm-up call; initial column speed {speeds} m/s; "
-          f"skin {rows[0]['skin_h']} h, {rows[0]['format']} neighbour rows.")
+          f"skin {rows[0]['skin_h']} h, {rows[0]['format']} neighbour rows; cores: CPU time over wall time of "
+          f"the timed calls; pairs: each pair once; memory: what one compiled call holds at its peak "
+          f"(XLA's memory analysis: state, neighbour list, outputs, temporaries).")
+    peaks = [r["device_peak_bytes"] for r in rows if r["device_peak_bytes"] is not None]
+    if peaks:
+        print(f"device peak memory in use: {max(peaks) / 2**30:.2f} GiB")
     for f in failed:
         print(f"FAILED: {f}")
     if args.json:

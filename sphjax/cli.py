@@ -43,6 +43,8 @@ def cmd_run(args) -> int:
     from sphjax.rundir import RunFolder, check_out
     from sphjax.scene import build_scene
 
+    import time
+    t_cmd = time.perf_counter()
     try:
         conf = load_config(args.config, args.set)
         out = check_out(args.resume if args.resume else _out_dir(args, conf), force=args.force,
@@ -68,8 +70,10 @@ def cmd_run(args) -> int:
           f"{scene.n_frames} frames x {scene.steps_per_frame} steps -> {out}")
     if not args.resume:
         folder.create(_config_text(conf))
+    from sphjax._clock import IMPORT_STARTED
+    timing = {"import": t_cmd - IMPORT_STARTED, "scene": time.perf_counter() - t_cmd, "started": IMPORT_STARTED}
     result, code = _run_into(scene, folder, progress=not args.no_progress, resume=bool(args.resume),
-                             command=args.config)
+                             command=args.config, timing=timing)
     if code == 130:
         return code
     print(result.summary())
@@ -210,12 +214,17 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def _run_into(scene, folder, progress: bool, resume: bool = False, command: str = "CONFIG", **run_kwargs):
+def _run_into(scene, folder, progress: bool, resume: bool = False, command: str = "CONFIG", timing: dict | None = None,
+              **run_kwargs):
     """Run a scene into its :class:`~sphjax.rundir.RunFolder` (result.nc, impulse.nc, config.yaml,
     summary.txt), streaming frames and checkpoints as it goes; returns (result, exit code): 0,
     3 (unstable: the frames up to the last good one are kept), 130 (interrupted: the frames so
-    far are kept and the run can be resumed)."""
+    far are kept and the run can be resumed).
+
+    ``timing``: the times spent before (s: "import", "scene", and "started", the perf_counter
+    the total counts from); the summary then gives the split of the whole command's time."""
     import signal
+    import time
 
     from sphjax.errors import SimulationUnstable
     from sphjax.post.io import write_netcdf
@@ -234,10 +243,22 @@ def _run_into(scene, folder, progress: bool, resume: bool = False, command: str 
     finally:
         signal.signal(signal.SIGTERM, previous)
     out = folder.path
+    t_out = time.perf_counter()
     write_netcdf(result.to_xarray(), out / "result.nc")
     imp = result.impulse_dataset()
     if imp is not None:
         write_netcdf(imp, out / "impulse.nc")
+    if timing is not None:
+        st = result.stats
+        result.stats["timing"] = {
+            **{k: v for k, v in timing.items() if k != "started"},
+            "setup": st.get("setup_time", 0.0), "still_water": st.get("still_water_time", 0.0),
+            "compile": st["compile_time"], "stepping": st["wall_time"],
+            "overflow": st.get("overflow_time", 0.0) + st.get("reallocation_time", 0.0),
+            # the frames and checkpoints streamed into the folder during the run, then the files
+            "output": time.perf_counter() - t_out + max(st.get("run_time", 0.0) - st["compile_time"] - st["wall_time"]
+                                                        - st.get("overflow_time", 0.0) - st.get("reallocation_time", 0.0), 0.0),
+            "total": time.perf_counter() - timing["started"]}
     (out / "summary.txt").write_text(result.summary() + "\n")
     if result.interrupted:
         t = float(result.frames["time"][-1])

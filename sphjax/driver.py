@@ -106,6 +106,7 @@ class Driver:
         self.until = until if until is not None else _observers_finished(sim)
         self.compile_time = 0.0
         self.overflow_time = 0.0            # wall time of calls that overflowed and were re-run, s
+        self.reallocation_time = 0.0        # host time of the re-allocations, s
         self.reallocations = 0
         self.reallocated_at = []
         self._rollout = sim.jit(sim.rollout_fn if record_frames else self._frames_only, static_argnums=4)
@@ -142,7 +143,10 @@ class Driver:
         self.reallocations += 1
         self.reallocated_at.append(float(state.time))
         self.capacity *= 1.5
-        return self.sim.neighbours.allocate(state.position, self.capacity, volume=self.sim.scene.volume)
+        t0 = time.perf_counter()
+        nbrs = self.sim.neighbours.allocate(state.position, self.capacity, volume=self.sim.scene.volume)
+        self.reallocation_time += time.perf_counter() - t0
+        return nbrs
 
     def advance(self, state, nbrs, records, frames: int) -> Step:
         """One compiled call of ``frames`` frames from ``state``; a call whose first fault is
@@ -224,7 +228,8 @@ class Driver:
         stats = {"steps": done * scene.steps_per_frame, "wall_time": wall, "compile_time": self.compile_time,
                  "rebuilds": int(nbrs.rebuilds), "reallocations": self.reallocations,
                  "reallocated_at": list(self.reallocated_at), "pair_capacity": nbrs.capacity,
-                 "capacity_factor": self.capacity, "frames_done": start_frame + done, "stopped": stopped}
+                 "capacity_factor": self.capacity, "frames_done": start_frame + done, "stopped": stopped,
+                 "overflow_time": self.overflow_time, "reallocation_time": self.reallocation_time}
         return Outcome(out, state, nbrs, records, error, stats, interrupted)
 
 

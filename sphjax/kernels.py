@@ -10,8 +10,15 @@ import math
 from typing import Callable
 
 import jax.numpy as jnp
+import numpy as np
 
 Array = jnp.ndarray
+
+
+def _xp(x):
+    """numpy for numpy arrays (host set-up: the wall tables, in float64, without compiling an
+    op per call), jax.numpy otherwise (traced values and Python scalars, as weak types)."""
+    return np if isinstance(x, np.ndarray) else jnp
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,23 +74,23 @@ class Kernel:
 
     def dshape_over_q(self, q: Array) -> Array:
         """``shape'(q)/q`` evaluated safely at q = 0 (smooth kernels only)."""
-        qs = jnp.maximum(q, 1e-6)
+        qs = _xp(q).maximum(q, 1e-6)
         return self.dshape(qs) / qs
 
 
 def _pos(x):
-    return jnp.maximum(x, 0.0)
+    return _xp(x).maximum(x, 0.0)
 
 
 # Cubic B-spline (Monaghan & Lattanzio 1985), support 2h, written in s = 2q = r/h.
 def _cubic_shape(q):
     s = 2.0 * q
-    return jnp.where(s < 1.0, 1.0 - 1.5 * s**2 + 0.75 * s**3, 0.25 * _pos(2.0 - s) ** 3)
+    return _xp(q).where(s < 1.0, 1.0 - 1.5 * s**2 + 0.75 * s**3, 0.25 * _pos(2.0 - s) ** 3)
 
 
 def _cubic_dshape(q):
     s = 2.0 * q
-    return 2.0 * jnp.where(s < 1.0, -3.0 * s + 2.25 * s**2, -0.75 * _pos(2.0 - s) ** 2)
+    return 2.0 * _xp(q).where(s < 1.0, -3.0 * s + 2.25 * s**2, -0.75 * _pos(2.0 - s) ** 2)
 
 
 # Quintic spline (Morris 1996), support 3h, in s = 3q = r/h.
@@ -124,13 +131,15 @@ def _spiky_dshape(q):
 
 
 def _viscosity_shape(q):
-    qs = jnp.maximum(q, 1e-6)
-    return jnp.where(q < 1.0, -0.5 * qs**3 + qs**2 + 0.5 / qs - 1.0, 0.0)
+    xp = _xp(q)
+    qs = xp.maximum(q, 1e-6)
+    return xp.where(q < 1.0, -0.5 * qs**3 + qs**2 + 0.5 / qs - 1.0, 0.0)
 
 
 def _viscosity_dshape(q):
-    qs = jnp.maximum(q, 1e-6)
-    return jnp.where(q < 1.0, -1.5 * qs**2 + 2.0 * qs - 0.5 / qs**2, 0.0)
+    xp = _xp(q)
+    qs = xp.maximum(q, 1e-6)
+    return xp.where(q < 1.0, -1.5 * qs**2 + 2.0 * qs - 0.5 / qs**2, 0.0)
 
 
 def _viscosity_grad_over_r(r, h, dim):

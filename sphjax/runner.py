@@ -91,6 +91,8 @@ class Result:
             f"neighbours       mean {nc.mean():.1f}, max {int(nc.max())}",
             f"neighbour list   {st['rebuilds']} rebuilds, {st['reallocations']} re-allocations",
         ]
+        if st.get("timing"):
+            lines.append(timing_line(st["timing"]))
         if st.get("still_water"):
             sw = st["still_water"]
             lines.append(f"still water      a {sw['duration']:g} s run at rest gave the still-water load "
@@ -112,6 +114,19 @@ class Result:
         if self.error:
             lines.append(f"STOPPED          {self.error}")
         return "\n".join(lines)
+
+
+def timing_line(t: dict) -> str:
+    """The summary's split of a run's time (s): {"total", "import", "scene", "setup", "still_water",
+    "compile", "stepping", "overflow", "output"}, the parts that are there."""
+    parts = [("import", "import"), ("scene", "scene"), ("setup", "set-up"), ("still_water", "still-water run"),
+             ("compile", "compile"), ("stepping", "stepping"), ("overflow", "re-allocation and re-run"),
+             ("output", "output")]
+    shown = [f"{label} {t[k]:.2f}" for k, label in parts if t.get(k, 0.0) >= 0.005]
+    rest = t["total"] - sum(t.get(k, 0.0) for k, _ in parts)
+    if rest >= 0.005:
+        shown.append(f"other {rest:.2f}")
+    return f"time             {t['total']:.2f} s in all: " + ", ".join(shown)
 
 
 def _prototype_variables(ds, scene, scale: float):
@@ -165,12 +180,14 @@ def still_water_scene(scene: Scene) -> Scene | None:
 def still_water_load(scene: Scene, progress: bool = False) -> dict | None:
     """Run the still-water companion of ``scene`` (:func:`still_water_scene`) and return
     {"record": its impulse record, "scene": it, "duration": s, "wall_time": s}, or None."""
+    import time
+    t0 = time.perf_counter()
     still = still_water_scene(scene)
     if still is None:
         return None
     res = run(still, progress=progress, sim=build(still))
     return {"record": res.records, "duration": float(res.frames["time"][-1]), "scene": still,
-            "wall_time": res.stats["wall_time"] + res.stats["compile_time"]}
+            "wall_time": time.perf_counter() - t0}
 
 
 def _with_still_water(scene, records: dict, still: dict) -> dict:
@@ -236,6 +253,8 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
       Result with frames at t = 0, frame_interval, ..., t_end (or up to the last good one,
       ``error`` saying why; ``interrupted`` if Ctrl-C or SIGTERM stopped it).
     """
+    import time
+    t_start = time.perf_counter()
     if sim is None:
         from sphjax.settle import settled_scene
         scene = settled_scene(scene, progress=progress)
@@ -276,10 +295,18 @@ def run(scene: Scene, progress: bool = False, raise_on_error: bool = True, max_r
         if folder is not None:
             folder.add_frames(0, frames[0])
             folder.checkpoint(0, state, nbrs, records, driver.capacity, force=True)
+    t_run = time.perf_counter()
     out = driver.run(state, nbrs, records, scene.n_frames - start, start_frame=start, frames=frames)
     if out.interrupted and folder is not None and folder.stored == out.stats["frames_done"]:
         folder.checkpoint(out.stats["frames_done"], out.state, out.nbrs, out.records, driver.capacity, force=True)
     stats = dict(out.stats)
+    # the split of this call's time: set-up (settling, the simulation, its initial state and
+    # list, the still-water companion run), the run (compile, stepping, overflowed re-runs,
+    # frames streamed to the run folder)
+    still_s = still["wall_time"] if still is not None and still_water is True else 0.0
+    stats["still_water_time"] = still_s
+    stats["setup_time"] = t_run - t_start - still_s
+    stats["run_time"] = time.perf_counter() - t_run
     stats["particle_steps_per_s"] = stats["steps"] * scene.n_particles / max(stats["wall_time"], 1e-12)
     if still is not None:
         stats["still_water"] = {"duration": still["duration"], "wall_time": still["wall_time"]}

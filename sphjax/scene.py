@@ -9,6 +9,7 @@ step (:func:`time_step`) and the wall bodies (:func:`wall_bodies`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from pathlib import Path
 
@@ -214,7 +215,7 @@ def solid_sdf_np(conf: SceneConfig, grids: dict):
         vals = []
         for kind, p in shapes:
             pj = {k: jnp.asarray(v, jnp.float64 if jax.config.jax_enable_x64 else jnp.float32) for k, v in p.items()}
-            vals.append(np.asarray(jax.vmap(lambda x: shape_sdf(kind, x, pj))(jnp.asarray(points))))
+            vals.append(np.asarray(_sdf_of_points(kind)(jnp.asarray(points), pj)))
         return np.min(np.stack(vals), axis=0)
     return f
 
@@ -304,6 +305,13 @@ class _Fill:
     flow_speeds: list             # speed scales of the initial flow, m/s
 
 
+@functools.lru_cache(maxsize=None)
+def _sdf_of_points(kind: str):
+    """The signed distance (P,) of a shape ``kind`` at points (P, D), jitted once per kind (an
+    eager vmap compiles every op of the SDF on its own)."""
+    return jax.jit(jax.vmap(lambda x, p: shape_sdf(kind, x, p), in_axes=(0, None)))
+
+
 def _fill_block(conf, bi, block, lower, upper, solid_sdf, paddle, dx):
     """Particles of fluid block ``bi``: (points, velocities, pressures, volume, flow speeds)."""
     dim = conf.dim
@@ -340,15 +348,16 @@ def _fill_block(conf, bi, block, lower, upper, solid_sdf, paddle, dx):
     else:
         lo, hi = block.region.bounds(lower, upper)
         kind, p = block.region.kind, block.region.params()
-        pj = {k: jnp.asarray(val) for k, val in p.items()}
-        inside = lambda pts, kind=kind, pj=pj: np.asarray(jax.vmap(lambda x: shape_sdf(kind, x, pj))(jnp.asarray(pts)))
+        inside = lambda pts, kind=kind, p=p: np.asarray(_sdf_of_points(kind)(jnp.asarray(pts), p))
     tol = 1e-9 * max(1.0, float(np.max(np.abs(upper - lower))))
     if np.any(lo < lower - tol) or np.any(hi > upper + tol):
         raise ConfigError(f"fluid.{bi}.region: the fluid region [{lo.tolist()}, {hi.tolist()}] lies (partly) "
                           f"outside the domain [{lower.tolist()}, {upper.tolist()}]")
     keep = None
     if solid_sdf is not None:
-        keep = lambda pts: solid_sdf(pts) > 0.5 * dx
+        # lattice rows half a spacing above a flat bed sit on the threshold itself: keep them,
+        # whatever the round-off of the float32 distance (1e-4 dx)
+        keep = lambda pts: solid_sdf(pts) > 0.4999 * dx
     if paddle is not None:            # no water behind the paddle's start position
         x_start = float(paddle.position[0])
         solid_keep = keep

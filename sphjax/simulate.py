@@ -61,23 +61,25 @@ class Simulation:
         return jit(fn, **kwargs)
 
     def initial_state(self) -> ParticleState:
-        """The scene's particles at t = 0 (rates not yet evaluated), in cell order."""
+        """The scene's particles at t = 0 (rates not yet evaluated), in cell order: built and
+        sorted on the host in numpy, then put on the device in one transfer."""
         s = self.scene
         enable_dtype(s.dtype)
-        dt = jnp.dtype(s.dtype)
+        dt = np.dtype(s.dtype)
         n = s.n_particles
-        x = jnp.asarray(s.initial_position, dt)
+        x = np.asarray(s.initial_position, dt)
+        i32 = np.int32
         state = ParticleState(
-            position=x, velocity=jnp.asarray(s.initial_velocity, dt),
-            density=jnp.asarray(s.initial_density, dt), mass=jnp.full((n,), s.mass, dt),
-            acceleration=jnp.zeros_like(x), density_rate=jnp.zeros((n,), dt),
-            particle_id=jnp.arange(n, dtype=jnp.int32), time=jnp.zeros((), dt),
-            step=jnp.zeros((), jnp.int32), status=jnp.zeros((), jnp.int32),
-            bad_step=jnp.full((), -1, jnp.int32), bad_particle=jnp.full((), -1, jnp.int32),
-            bad_status=jnp.zeros((), jnp.int32))
+            position=x, velocity=np.asarray(s.initial_velocity, dt),
+            density=np.asarray(s.initial_density, dt), mass=np.full((n,), s.mass, dt),
+            acceleration=np.zeros_like(x), density_rate=np.zeros((n,), dt),
+            particle_id=np.arange(n, dtype=i32), time=np.zeros((), dt),
+            step=np.zeros((), i32), status=np.zeros((), i32),
+            bad_step=np.full((), -1, i32), bad_particle=np.full((), -1, i32),
+            bad_status=np.zeros((), i32))
         if s.config.neighbours.reorder:
-            state = permute(state, self.neighbours.cell_order(x))
-        return state
+            state = permute(state, self.neighbours.cells.host_order(x))
+        return jax.device_put(state)
 
     def init(self, params=None, capacity_factor=None):
         """Initial (params, state, nbrs) on the host: the scene's params (or ``params``), its

@@ -82,7 +82,8 @@ class ParticleState:
 
 
 def permute(state: ParticleState, order: jax.Array) -> ParticleState:
-    """Reorder per-particle arrays of ``state`` by the index array ``order``."""
+    """Reorder per-particle arrays of ``state`` by the index array ``order`` (numpy arrays stay
+    numpy: host set-up)."""
     n = state.position.shape[0]
     return jax.tree_util.tree_map(lambda a: a[order] if (a.ndim >= 1 and a.shape[0] == n) else a, state)
 

@@ -38,6 +38,12 @@ def enable_dtype(dtype: str):
         jax.config.update("jax_enable_x64", True)
 
 
+#: programs that compile faster than this (s) are not kept on disk: 0 keeps every one, so that a
+#: rerun compiles nothing (JAX's default of 1 s left out the set-up's programs, 0.1-0.5 s each,
+#: and a threshold in between caches a program or not as the machine's speed varies)
+MIN_CACHED_COMPILE_S = 0.0
+
+
 def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = COMPILATION_CACHE_BYTES) -> Path | None:
     """Keep XLA's compiled programs on disk, so that a program compiled once (a scene's
     rollout chunk, a design study's loss and gradient) is read back instead of compiled
@@ -67,6 +73,10 @@ def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = CO
         return None
     jax.config.update("jax_compilation_cache_dir", str(path))
     jax.config.update("jax_compilation_cache_max_size", int(max_bytes))
+    # keep the set-up's programs too (the neighbour build, the rates at t = 0, the frame record),
+    # unless the environment sets JAX's own threshold
+    if "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS" not in os.environ:
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_CACHED_COMPILE_S)
     return path
 
 

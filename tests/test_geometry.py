@@ -52,6 +52,30 @@ def test_grid_interpolation_of_a_sphere():
     assert float(grid_sdf(jnp.array([3.0, 0.0, 0.0]), **prm)) == pytest.approx(2.0, abs=0.01)
 
 
+def test_mesh_grid_is_kept_on_disk_and_read_back_exactly(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("SPHJAX_GEOMETRY_CACHE", raising=False)
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    folder = tmp_path / "sphjax" / "sdf"
+    first = mesh_grid_sdf(mesh, 0.25, padding=0.3)
+    assert len(list(folder.glob("*.npz"))) == 1
+    again = mesh_grid_sdf(mesh, 0.25, padding=0.3)          # read back: the same grid, bit for bit
+    assert np.array_equal(again.values, first.values) and np.array_equal(again.origin, first.origin)
+    assert np.array_equal(again.spacing, first.spacing)
+    exact = mesh_grid_sdf(mesh, 0.25, padding=0.3)
+    monkeypatch.setenv("SPHJAX_GEOMETRY_CACHE", "0")
+    assert np.array_equal(mesh_grid_sdf(mesh, 0.25, padding=0.3).values, exact.values)
+    monkeypatch.delenv("SPHJAX_GEOMETRY_CACHE")
+    moved = mesh.copy()
+    moved.apply_translation([0.1, 0.0, 0.0])                # another placement is another entry
+    assert not np.array_equal(mesh_grid_sdf(moved, 0.25, padding=0.3).values, first.values)
+    mesh_grid_sdf(mesh, 0.2, padding=0.3)                    # and so is another spacing
+    assert len(list(folder.glob("*.npz"))) == 3
+    next(folder.glob("*.npz")).write_bytes(b"damaged")      # a damaged entry is sampled afresh
+    for m, dx in ((mesh, 0.25), (moved, 0.25), (mesh, 0.2)):
+        assert np.all(np.isfinite(mesh_grid_sdf(m, dx, padding=0.3).values))
+
+
 @pytest.fixture
 def box_stl(tmp_path):
     mesh = trimesh.creation.box(extents=[2.0, 1.0, 0.5])

@@ -2,6 +2,8 @@
 origin, and turn into a sampled signed-distance grid (negative inside the solid)."""
 from __future__ import annotations
 
+import hashlib
+import os
 from pathlib import Path
 
 import numpy as np
@@ -95,9 +97,49 @@ def mesh_sdf(mesh):
     return f
 
 
+#: bump when the sampling changes, so that grids cached by an older version are not read
+GRID_CACHE_VERSION = 1
+
+
+def grid_cache_dir() -> Path:
+    """Where sampled mesh SDF grids are kept: $XDG_CACHE_HOME/sphjax/sdf (~/.cache/sphjax/sdf)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sphjax" / "sdf"
+
+
+def _grid_key(mesh, lo, hi, spacing) -> str:
+    h = hashlib.sha256()
+    for a in (np.ascontiguousarray(mesh.vertices, float), np.ascontiguousarray(mesh.faces, np.int64),
+              np.asarray(lo, float), np.asarray(hi, float), np.asarray([spacing, GRID_CACHE_VERSION], float)):
+        h.update(a.tobytes())
+        h.update(str(a.shape).encode())
+    return h.hexdigest()[:32]
+
+
 def mesh_grid_sdf(mesh, spacing: float, lower=None, upper=None, padding: float = 0.0) -> GridSDF:
     """Sample the mesh's SDF on a grid of node spacing <= ``spacing`` over [lower, upper]
-    (default: the mesh bounds grown by ``padding``)."""
+    (default: the mesh bounds grown by ``padding``).
+
+    The exact distance of every node (trimesh) takes ~17 s for the bundled bay at its default
+    resolution, so the sampled grid is kept on disk (:func:`grid_cache_dir`), keyed by the placed
+    mesh's vertices and faces, the box and the spacing, and read back by a later build of the
+    same geometry; ``SPHJAX_GEOMETRY_CACHE=0`` turns that off."""
     lo = mesh.bounds[0] - padding if lower is None else np.asarray(lower, float)
     hi = mesh.bounds[1] + padding if upper is None else np.asarray(upper, float)
-    return sample_grid(mesh_sdf(mesh), lo, hi, spacing)
+    if os.environ.get("SPHJAX_GEOMETRY_CACHE", "1") == "0":
+        return sample_grid(mesh_sdf(mesh), lo, hi, spacing)
+    path = grid_cache_dir() / f"{_grid_key(mesh, lo, hi, spacing)}.npz"
+    if path.is_file():
+        try:
+            with np.load(path) as z:
+                return GridSDF(origin=z["origin"], spacing=z["spacing"], values=z["values"])
+        except (OSError, ValueError, KeyError):      # a damaged entry: sample afresh and replace it
+            pass
+    grid = sample_grid(mesh_sdf(mesh), lo, hi, spacing)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+        np.savez(tmp, origin=grid.origin, spacing=grid.spacing, values=grid.values)
+        os.replace(tmp, path)
+    except OSError:                                  # a read-only cache: the grid is still right
+        pass
+    return grid

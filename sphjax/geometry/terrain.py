@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from sphjax.geometry.grid import GridSDF, sample_grid
 from sphjax.geometry.mesh import GeometryError
@@ -136,6 +135,7 @@ def heightfield_sdf(x, y, z, lower, upper, spacing, refine: int = 4) -> GridSDF:
     ys = np.arange(lower[1] - spacing, upper[1] + spacing + h, h)
     gx, gy = np.meshgrid(xs, ys, indexing="xy")
     gz = ground(np.stack([gy.ravel(), gx.ravel()], -1))
+    from scipy.spatial import cKDTree
     tree = cKDTree(np.stack([gx.ravel(), gy.ravel(), gz], -1))
 
     def f(p):

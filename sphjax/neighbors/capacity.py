@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-import jax.numpy as jnp
+import jax
 import numpy as np
 
 SPILL_FLOOR_2D = 0.12    # spill S >= this x N sqrt(K) in 2D ...
@@ -49,10 +49,9 @@ def split_rows(built: dict, row_capacity: int, spill_capacity: int) -> dict:
     owner, slot = np.nonzero(extra)
     m = min(owner.size, spill_capacity)
     spill_i[:m], spill_j[:m] = owner[:m], rows[:, row_capacity:][owner, slot][:m]
-    return {**built, "rows": jnp.asarray(rows[:, :row_capacity]), "mask": jnp.asarray(mask[:, :row_capacity]),
-            "spill_i": jnp.asarray(spill_i), "spill_j": jnp.asarray(spill_j),
-            "spill_mask": jnp.asarray(np.arange(spill_capacity) < owner.size),
-            "n_spill": jnp.asarray(owner.size, jnp.int32)}
+    return {**built, "rows": rows[:, :row_capacity], "mask": mask[:, :row_capacity],
+            "spill_i": spill_i, "spill_j": spill_j, "spill_mask": np.arange(spill_capacity) < owner.size,
+            "n_spill": np.asarray(owner.size, np.int32)}
 
 
 def jittered(position, volume: float, jitter: float):
@@ -61,4 +60,4 @@ def jittered(position, volume: float, jitter: float):
     x = np.asarray(position, float)
     spacing = float(volume) ** (1.0 / x.shape[1])
     noise = np.random.default_rng(0).normal(size=x.shape) * jitter * spacing
-    return jnp.asarray((x + noise).astype(np.asarray(position).dtype))
+    return jax.device_put((x + noise).astype(np.asarray(position).dtype))

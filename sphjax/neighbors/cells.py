@@ -83,6 +83,20 @@ class CellGrid:
             return jnp.sort(key * n + jnp.arange(n, dtype=jnp.int32)) % n
         return jax.lax.sort((key, jnp.arange(n, dtype=jnp.int32)), num_keys=1, is_stable=True)[1]
 
+    def host_order(self, position) -> np.ndarray:
+        """:meth:`order` on the host, in numpy (the same permutation, without compiling)."""
+        x = np.asarray(position)
+        dt = x.dtype
+        n_arr = np.asarray(self.shape[0])
+        x = x - np.asarray(self.origin, dt)
+        box = np.asarray(self.box, dt)
+        x = np.where(np.asarray(self.periodic), np.mod(x, box), x)
+        size = np.asarray(np.asarray(self.box) / n_arr, dt)
+        c = np.clip(np.floor(x / size).astype(np.int32), 0, (n_arr - 1).astype(np.int32))
+        mult = np.cumprod(np.concatenate([[1], n_arr[:-1]])).astype(np.int64)
+        key = np.sum(c.astype(np.int64) * mult, axis=-1)
+        return np.argsort(key, kind="stable").astype(np.int32)
+
     def starts(self, key):
         """(n_cells + 1,) int32: the first sorted index of every cell, from the sorted flat
         cell indices ``key`` (N,)."""

@@ -114,7 +114,7 @@ class NeighbourSystem:
         no re-allocation) and K = 13 made the 20k-particle benchmark ~10 % slower.
         """
         cf = capacity_factor or self.capacity_factor
-        x = jnp.asarray(position)
+        x = jax.device_put(position)
         # exact counts now: candidates from the cell ranges, then every partner in its row
         # (one compiled build serves both counts: the same shapes and candidate slots)
         xs = [x]
@@ -124,7 +124,26 @@ class NeighbourSystem:
         build = _host_jit(self, "_build_lists", static_argnums=(1, 2, 3))
         built_all = [build(xi, max_cand, max_cand, 1) for xi in xs]
         cap_c, cap_k, cap_s = capacities(max_cand, [np.asarray(b["count"]) for b in built_all], x.shape[1], cf)
-        return self._neighbours(split_rows(built_all[0], cap_k, cap_s), x, candidate_capacity=cap_c)
+        return self._host_neighbours(split_rows(built_all[0], cap_k, cap_s), x, candidate_capacity=cap_c)
+
+    def _host_neighbours(self, built: dict, reference, candidate_capacity: int) -> Neighbours:
+        """:meth:`_neighbours` of an allocation, in numpy on the host (storage order), then put
+        on the device in one transfer: no op compiled per allocation."""
+        built = {k: np.asarray(v) for k, v in built.items()}
+        order = built["order"]
+        inverse = np.empty_like(order)
+        inverse[order] = np.arange(order.shape[0], dtype=order.dtype)
+        i32 = np.int32
+        fields = dict(
+            j=order[built["rows"]][inverse], mask=built["mask"][inverse],
+            spill_i=order[built["spill_i"]], spill_j=order[built["spill_j"]], spill_mask=built["spill_mask"],
+            n_pairs=built["n_pairs"], n_spill=built["n_spill"], max_candidates=built["max_candidates"],
+            max_partners=built["max_partners"],
+            overflow=(built["max_candidates"] > candidate_capacity) | (built["n_spill"] > built["spill_mask"].shape[0]),
+            rebuilds=np.zeros((), i32))
+        nbrs = Neighbours(**jax.device_put(fields), reference_position=jax.device_put(reference),
+                          candidate_capacity=candidate_capacity)
+        return nbrs
 
     def _neighbours(self, built: dict, reference, nbrs: Neighbours | None = None, in_sorted_order=False,
                     candidate_capacity: int = 0) -> Neighbours:

@@ -82,10 +82,9 @@ def _ghost_tables(name: str, dim: int, h: float, spacing: float, n_grid: int = 5
 
     def wf(r2):
         """W and F = W'/r (float64 numpy) at squared distances r2 (any shape)."""
-        with jax.ensure_compile_time_eval():
-            r = jnp.asarray(np.sqrt(r2))
-            w = np.asarray(kernel.w(r, h, dim), float)
-            f = np.asarray(kernel.grad_over_r(r, h, dim), float)
+        r = np.sqrt(np.asarray(r2, float))
+        w = np.asarray(kernel.w(r, h, dim), float)
+        f = np.asarray(kernel.grad_over_r(r, h, dim), float)
         inside = np.sqrt(r2) < R
         return np.where(inside, w, 0.0), np.where(inside, f, 0.0)
 
