@@ -44,14 +44,16 @@ def enable_dtype(dtype: str):
 MIN_CACHED_COMPILE_S = 0.0
 
 
-def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = COMPILATION_CACHE_BYTES) -> Path | None:
+def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = COMPILATION_CACHE_BYTES,
+                             min_compile_s: float = MIN_CACHED_COMPILE_S) -> Path | None:
     """Keep XLA's compiled programs on disk, so that a program compiled once (a scene's
     rollout chunk, a design study's loss and gradient) is read back instead of compiled
     again by later runs: a rerun, ``--resume`` of a study, the demo's second scene with
     the same shapes.  XLA:CPU takes 5-40 s to compile a rollout or its gradient.
 
     ``path``: the folder (default ``$XDG_CACHE_HOME/sphjax/xla``, i.e.
-    ``~/.cache/sphjax/xla``); ``max_bytes``: its size limit.  The entries are keyed by the
+    ``~/.cache/sphjax/xla``); ``max_bytes``: its size limit; ``min_compile_s``: programs that
+    compile faster are not kept (default 0: every one).  The entries are keyed by the
     optimised program, the compile options and the jax/jaxlib versions, so a changed
     scene or a new jax compiles afresh.  Call it before the first compile.  The ``sphjax``
     commands run, compare and optimize call it (bench does not: it reports compile
@@ -76,7 +78,7 @@ def enable_compilation_cache(path: str | Path | None = None, max_bytes: int = CO
     # keep the set-up's programs too (the neighbour build, the rates at t = 0, the frame record),
     # unless the environment sets JAX's own threshold
     if "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS" not in os.environ:
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_CACHED_COMPILE_S)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", float(min_compile_s))
     return path
 
 

@@ -35,7 +35,10 @@ def pytest_configure(config):
     if os.environ.get("SPHJAX_TEST_COMPILATION_CACHE", "1") == "0" or getattr(config, "cache", None) is None:
         os.environ["SPHJAX_COMPILATION_CACHE"] = "0"
         return
-    folder = sphjax.enable_compilation_cache(config.cache.mkdir("xla_compilation_cache"), COMPILATION_CACHE_BYTES)
+    # JAX's own threshold (1 s): the tests' many eager ops and small programs are not worth a
+    # cache entry each
+    folder = sphjax.enable_compilation_cache(config.cache.mkdir("xla_compilation_cache"), COMPILATION_CACHE_BYTES,
+                                             min_compile_s=1.0)
     if folder is not None:      # the CLI runs that tests start as subprocesses use it too, not ~/.cache
         os.environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
 

@@ -43,16 +43,23 @@ def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=
 
 @pytest.mark.slow
 def test_shore_impulse_gradient_matches_central_differences():
-    """215 steps in float64, 630 particles: reverse mode through walls, SDF, record and
-    checkpointed rollout agrees with central differences (step 6e-6 m) to 5 % in every
-    component (measured: 0.3 %, 0.05 %, 0.4 %)."""
+    """215 steps in float64, 632 particles: reverse mode through walls, SDF, record and
+    checkpointed rollout agrees with central differences (step 6e-6 m) to 1 % in every
+    component (measured 2026-12-24: 0.03 %, 0.00 %, 0.05 %).
+
+    The mound is moved off the lattice, as in the masked test below: at wave_dict()'s round
+    numbers two lattice rows sit exactly half a spacing above the mound's crest, on the fill's
+    keep-out threshold (kept since 2026-12-24, whatever the round-off), and the loss has a kink
+    there (crest height: reverse mode 1.516 against central differences 1.609)."""
     jax.config.update("jax_enable_x64", True)
-    _reverse_mode_matches_central_differences(wave_dict(body_axis=True), eps=6e-6)
+    raw = wave_dict(body_axis=True)
+    raw["solids"][0]["shape"].update(center=[0.3833], crest_height=0.0613, crest_width=0.0217)
+    _reverse_mode_matches_central_differences(raw, eps=6e-6)
 
 
 def _reverse_mode_matches_central_differences(raw, eps, structure=None):
     """The loss's reverse-mode gradient in the mound's centre, crest height and crest width
-    agrees with central differences of step ``eps`` to 5 % in every component."""
+    agrees with central differences of step ``eps`` to 1 % in every component."""
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     assert scene.n_frames * scene.steps_per_frame >= 200
     f = design.loss_fn(scene, structure=structure)
@@ -66,15 +73,16 @@ def _reverse_mode_matches_central_differences(raw, eps, structure=None):
     for k in names:
         fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
         ad = float(np.sum(grad[k]))
-        assert abs(ad - float(fd)) <= 0.05 * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
+        print(f"{k}: reverse mode {ad:.6g}, central FD {float(fd):.6g}, {abs(ad / float(fd) - 1):.2%} apart")
+        assert abs(ad - float(fd)) <= 0.01 * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
 
 
 @pytest.mark.slow
 def test_masked_shore_impulse_gradient_matches_central_differences():
     """The design studies' masked mode (fluid filled without the structure, displaced
     particles removed through their masses, massless ones frozen), 215 steps in float64:
-    reverse mode agrees with central differences (step 1e-6 m) to 5 % in every component
-    (measured: 0.06 %, 0.02 %, 0.005 %; experiments/design/masked_gradient_check.py).
+    reverse mode agrees with central differences (step 1e-6 m) to 1 % in every component
+    (measured 2026-12-24: 0.00 %, 0.01 %, 0.00 %; experiments/design/masked_gradient_check.py).
 
     The mound is moved off the lattice: with wave_dict()'s round numbers six fluid
     particles lie exactly on normal rays from the mound's vertices, where the wall normal
