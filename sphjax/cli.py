@@ -178,7 +178,8 @@ def cmd_optimize(args) -> int:
     try:
         if args.iterations is not None and args.iterations < 1:
             raise ConfigError(f"--iterations {args.iterations}: give at least 1")
-        study = design.load_study(args.config, args.set, max_nodes=_max_nodes(args))
+        overrides = list(args.set) + ([f"parallel.members_axis={args.members_axis}"] if args.members_axis else [])
+        study = design.load_study(args.config, overrides, max_nodes=_max_nodes(args))
         design.make_optimizer(study.config.optimizer)          # a misspelt optimiser is bad input
         target = Path(args.out) if args.out is not None and args.out.strip() else (
             args.out if args.out is not None else Path(f"runs/design_{study.path.stem}"))
@@ -200,6 +201,18 @@ def cmd_optimize(args) -> int:
           f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
           f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s), "
           f"{study.config.smoothing.gradient.replace('_', ' ')} gradient")
+    mesh = design.members_mesh_of(study.config)
+    if mesh is not None:
+        sm = study.config.smoothing
+        import numpy as np
+
+        from sphjax.design.study import spread_points
+        p0 = s.initial_params()
+        n_points = 2 * sum(int(np.size(p0.solids[study.config.structure][k])) for k in study.config.variables) + 1
+        what = (f"{n_points} finite-difference points" if sm.gradient == "finite_difference"
+                and spread_points(study.config, p0, mesh) else f"{sm.members} ensemble member(s) of each rollout")
+        print(f"parallel: the {what} spread over {mesh.size} {mesh.devices.flat[0].platform} device(s) "
+              f"(parallel.members_axis = devices)")
     try:
         summary = design.run_study(study, out, resume=args.resume, progress=not args.no_progress,
                                    iterations=args.iterations)
@@ -453,6 +466,10 @@ def main(argv=None) -> int:
     o.add_argument("--force", action="store_true", help="replace an existing study directory")
     o.add_argument("--iterations", type=int, default=None, help="override the number of iterations")
     o.add_argument("--no-progress", action="store_true", help="print a line per iteration instead of a bar")
+    o.add_argument("--members-axis", choices=["none", "devices"], default=None,
+                   help="devices: spread the finite-difference points (or the ensemble members) over every "
+                        "device (parallel.members_axis; on a CPU make N devices with "
+                        "XLA_FLAGS=--xla_force_host_platform_device_count=N)")
     _size_options(o)
     o.set_defaults(func=cmd_optimize)
     c = sub.add_parser("compare", help="run a scene with and without a structure and compare shore impulse")

@@ -212,10 +212,10 @@ def test_central_difference_fn_is_exact_on_quadratics_and_one_sided_at_bounds():
 
 @pytest.mark.slow
 def test_truncated_horizon_gradient(tmp_path):
-    """smoothing.truncate: a window as long as the rollout is the full gradient, to
-    rounding; one frame per window leaves the loss unchanged but changes its gradient
-    (the cut is applied) and keeps it finite.  Slow only by its three reverse-mode
-    compiles (~25 s each over the body axis on a shared 2-core machine)."""
+    """smoothing.truncate: one frame per window leaves the loss unchanged but changes its
+    gradient (the cut is applied) and keeps it finite; a cut that never applies passes the
+    gradient through unchanged (checked on the state alone, which spares the rollout a
+    third reverse-mode compile of ~40 s on a shared 2-core machine)."""
     scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02,
                                                              body_axis=True)))
     p0 = scene.initial_params()
@@ -226,12 +226,25 @@ def test_truncated_horizon_gradient(tmp_path):
         return sphjax.jit(jax.value_and_grad(lambda v: f(design.with_variables(p0, "breakwater", v))))(v0)
 
     full, g_full = value_and_grad(None)
-    same, g_same = value_and_grad(scene.n_frames)
     cut, g_cut = value_and_grad(1)
-    g_full, g_same, g_cut = (float(g["crest_height"]) for g in (g_full, g_same, g_cut))
-    assert float(same) == float(full) and float(cut) == pytest.approx(float(full), rel=1e-6)
-    assert g_same == pytest.approx(g_full, rel=1e-5)
+    g_full, g_cut = (float(g["crest_height"]) for g in (g_full, g_cut))
+    assert float(cut) == pytest.approx(float(full), rel=1e-6)
     assert np.isfinite(g_cut) and abs(g_cut - g_full) > 1e-3 * abs(g_full)
+
+    # the cut itself: open, every field's gradient passes; shut, the dynamic fields' stop
+    # and the masses' stays
+    from sphjax.design.loss import _cut_gradient
+    state = sphjax.simulate.build(scene).init()[1]
+
+    def through(cut_now):
+        def g(scale):
+            s = state.replace(position=state.position * scale, mass=state.mass * scale)
+            s = _cut_gradient(s, jnp.asarray(cut_now))
+            return jnp.sum(s.position) + jnp.sum(s.mass)
+        return float(jax.grad(g)(1.0))
+    total = float(jnp.sum(state.position) + jnp.sum(state.mass))
+    assert through(False) == pytest.approx(total, rel=1e-6)
+    assert through(True) == pytest.approx(float(jnp.sum(state.mass)), rel=1e-6)
 
 
 def test_finite_difference_smoothing_in_a_study(tmp_path):

@@ -10,8 +10,14 @@ from sphjax.simulate import build
 from conftest import dam_break_dict
 
 
+# the pressure and the walls alone: the memory per frame and per step, in carries, is that
+# of the full dam break (0.95 and 0.48 carries with or without viscosity and density
+# diffusion, measured 2026-12-24), and each reverse-mode compile takes 13 s instead of 19 s
+EFFECTS = ["gravity", "pressure", "walls"]
+
+
 def _grad_memory(frames, steps, checkpoint, value=False):
-    raw = dam_break_dict()
+    raw = dam_break_dict(effects=EFFECTS)
     raw["solver"]["checkpoint"] = checkpoint
     raw["walls"] = {"body_axis": True}       # the layout of the design studies' gradients (compiles faster)
     scene = sphjax.build_scene(sphjax.parse_config(raw))

@@ -13,7 +13,7 @@ from sphjax.design.constraints import constraint_values, penalty, project, slide
 from sphjax.design.gradients import central_difference_fn
 from sphjax.design.io import best_scene_dict, comparison_figure, design_dataset, shore_profile
 from sphjax.design.loss import displaced_mass, loss_fn, open_water_scene
-from sphjax.design.problem import Study, footprint, load_study, material, wet_interval
+from sphjax.design.problem import Study, footprint, load_study, material, members_mesh_of, wet_interval
 from sphjax.design.study import make_optimizer, run_study
 
 
@@ -24,5 +24,5 @@ def with_variables(params, structure, variables: dict):
 
 __all__ = ["DesignConfig", "Study", "best_scene_dict", "central_difference_fn", "comparison_figure",
            "constraint_values", "design_dataset", "displaced_mass", "footprint", "load_study", "loss_fn",
-           "make_optimizer", "material", "open_water_scene", "penalty", "project", "run_study", "shore_profile",
+           "make_optimizer", "material", "members_mesh_of", "open_water_scene", "penalty", "project", "run_study", "shore_profile",
            "slide_along", "wet_interval", "with_variables"]

@@ -94,10 +94,22 @@ class Smoothing(Model):
         return self
 
 
+class Parallel(Model):
+    """Where a study's independent rollouts run (:mod:`sphjax.parallel`).  ``members_axis``:
+    ``none``, vmapped on one device; ``devices``, laid out on a ``members`` mesh axis over
+    ``devices`` devices (default: all that JAX sees, every process's under
+    ``jax.distributed``): the 2 P + 1 finite-difference points of a ``finite_difference``
+    gradient, or the ensemble members of a ``pathwise`` one, one share per device.  On one
+    CPU the devices are made with ``XLA_FLAGS=--xla_force_host_platform_device_count=N``."""
+    members_axis: Literal["none", "devices"] = "none"
+    devices: Optional[int] = Field(None, ge=1, description="how many devices (default: every one)")
+
+
 class DesignConfig(Model):
     """A design study: the ``scene`` file (relative to the study's, with ``set`` overrides),
     the ``structure`` (a solid of it) and its ``variables`` (SDF parameters, with bounds),
-    the ``loss``, ``constraints``, ``optimizer``, ``smoothing`` and ``iterations``."""
+    the ``loss``, ``constraints``, ``optimizer``, ``smoothing``, ``parallel`` and
+    ``iterations``."""
     scene: str
     set: list[str] = []
     structure: str
@@ -106,4 +118,5 @@ class DesignConfig(Model):
     constraints: Constraints = Constraints()
     optimizer: OptimizerConfig = OptimizerConfig()
     smoothing: Smoothing = Smoothing()
+    parallel: Parallel = Parallel()
     iterations: int = Field(20, ge=1)

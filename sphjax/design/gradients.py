@@ -1,12 +1,16 @@
 """Gradient estimators of the design loss that need no reverse mode: central differences of
-the (ensemble) loss along every design variable, all points in one vmapped call."""
+the (ensemble) loss along every design variable, all points in one vmapped call (or spread
+over devices, :mod:`sphjax.parallel`)."""
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
 
+from sphjax.parallel import map_members
 
-def central_difference_fn(fun, step: dict, lower: dict, upper: dict, valid=None, batch: int | None = None):
+
+def central_difference_fn(fun, step: dict, lower: dict, upper: dict, valid=None, batch: int | None = None,
+                          mesh=None):
     """Central differences of ``fun`` along every component of its argument at the
     2 P + 1 points (the centre, then +step and -step along each of the P components),
     all in one vmapped call, or ``batch`` at a time.
@@ -25,6 +29,8 @@ def central_difference_fn(fun, step: dict, lower: dict, upper: dict, valid=None,
       batch: None: every point in one vmapped call; k: ``jax.lax.map`` over the points, k
         of them vmapped at a time (1: one after another, compiled once).  The same values
         either way, up to the rounding of a vmapped against a plain evaluation.
+      mesh: a :func:`sphjax.parallel.members_mesh`: the points are spread over its devices
+        (``batch`` then counts the points per call on each device); None: one device.
 
     Returns:
       ``variables -> (value, aux, grad, aux_all)``: value and aux at ``variables``, the
@@ -40,11 +46,7 @@ def central_difference_fn(fun, step: dict, lower: dict, upper: dict, valid=None,
         up, down = jnp.minimum(x + s, hi) - x, x - jnp.maximum(x - s, lo)
         eye = jnp.eye(x.size, dtype=x.dtype)
         points = jnp.concatenate([x[None], x + eye * up[:, None], x - eye * down[:, None]])
-        one = lambda xi: fun(unravel(xi))
-        if batch is None or batch >= points.shape[0]:
-            values, aux = jax.vmap(one)(points)
-        else:
-            values, aux = jax.lax.map(one, points, batch_size=None if batch == 1 else batch)
+        values, aux = map_members(lambda xi: fun(unravel(xi)), mesh, batch)(points)
         n = x.size
         centre, plus, minus = values[0], values[1:n + 1], values[n + 1:]
         if valid is None:

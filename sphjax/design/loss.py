@@ -19,6 +19,7 @@ import numpy as np
 from sphjax.config import parse_config
 from sphjax.geometry.shapes import shape_sdf
 from sphjax.observers import impulse
+from sphjax.parallel import map_members
 from sphjax.scene import Scene, build_scene
 from sphjax.simulate import build
 
@@ -64,7 +65,7 @@ def _cut_gradient(state, cut):
 
 def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structure: str | None = None,
             members: int = 1, sigma: float = 0.0, seed: int = 0, capacity_factor: float | None = None,
-            with_status: bool = False, truncate: int | None = None):
+            with_status: bool = False, truncate: int | None = None, mesh=None):
     """A pure ``params -> loss`` (shore impulse in N s, or N s per metre in 2D) of a whole
     rollout of ``scene`` to its end time.
 
@@ -85,6 +86,8 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
         returns the sum of the windows' sensitivities (each window's impulse to the
         design, given the state it starts from).  The loss value is unchanged; None,
         or ``truncate >= scene.n_frames``, is the full gradient.
+      mesh: a :func:`sphjax.parallel.members_mesh`: the ensemble members are spread over its
+        devices (the same loss, gathered before the mean); None: vmapped on one device.
 
     The function is jittable and differentiable (reverse mode, checkpointed per frame
     and step, so memory grows with the number of frames).  The loss is piecewise smooth:
@@ -141,7 +144,8 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
         if offsets is None:
             loss, status = one_loss(params, None)
         else:
-            losses, statuses = jax.vmap(lambda o: one_loss(params, o))(jnp.asarray(offsets, state0.position.dtype))
+            losses, statuses = map_members(lambda o: one_loss(params, o), mesh)(
+                jnp.asarray(offsets, state0.position.dtype))
             loss, status = jnp.mean(losses), jax.lax.reduce(statuses, np.int32(0), jax.lax.bitwise_or, (0,))
         return (loss, status) if with_status else loss
 

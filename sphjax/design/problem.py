@@ -38,6 +38,20 @@ class Study:
         return structure_shape(self.scene, self.config.structure)
 
 
+def members_mesh_of(conf: DesignConfig, source: str = "design file"):
+    """The study's ``members`` mesh (``parallel.members_axis: devices``), or None.
+
+    Raises:
+      ConfigError: ``parallel.devices`` asks for more devices than JAX sees."""
+    if conf.parallel.members_axis == "none":
+        return None
+    from sphjax.parallel import members_mesh
+    try:
+        return members_mesh(conf.parallel.devices)
+    except ValueError as e:
+        raise ConfigError(f"{source}: {e}") from None
+
+
 def structure_shape(scene, name: str):
     """The shape definition of the wall body ``name``."""
     return shape_of(next(b for b in scene.walls if b.name == name).kind)
@@ -80,6 +94,7 @@ def load_study(path, overrides: list[str] | None = None, max_nodes: int | None =
     if conf.smoothing.gradient == "pathwise" and sconf.walls.body_axis is None:
         # reverse mode of the wall terms is faster over the body axis
         sconf = sconf.model_copy(update={"walls": sconf.walls.model_copy(update={"body_axis": True})})
+    members_mesh_of(conf, str(path))            # as many devices as it asks for
     scene = build_scene(sconf, max_nodes=max_nodes)
     try:        # the loss's part (default: the shore) must be one the record keeps on its own
         impulse.part_index(scene, conf.loss.part or impulse.shore_name(scene))

@@ -20,7 +20,7 @@ from sphjax.design.constraints import (Coordinates, constraint_values, penalty, 
 from sphjax.design.gradients import central_difference_fn
 from sphjax.design.io import design_dataset, write_best
 from sphjax.design.loss import loss_fn
-from sphjax.design.problem import Study, material
+from sphjax.design.problem import Study, material, members_mesh_of
 from sphjax.driver import Reallocating
 from sphjax.errors import ConfigError
 from sphjax.post.io import write_netcdf
@@ -87,9 +87,12 @@ class _Objective:
         sm = conf.smoothing
         self.study, self.params0 = study, params0
         name = conf.structure
+        # parallel.members_axis: the ensemble members, or the finite-difference points, over the devices
+        mesh = members_mesh_of(conf)
+        fd_mesh = mesh if sm.gradient == "finite_difference" and spread_points(conf, params0, mesh) else None
         self.loss = loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=sm.members,
                             sigma=sm.sigma if sm.members > 1 else 0.0, seed=sm.seed, capacity_factor=capacity,
-                            with_status=True, truncate=sm.truncate)
+                            with_status=True, truncate=sm.truncate, mesh=None if fd_mesh else mesh)
         self.value = sim_jit(self.loss)
 
         def impulse_objective(v, ref):
@@ -116,7 +119,7 @@ class _Objective:
                                         for k, b in conf.variables.items()},
                                        {k: b.lower for k, b in conf.variables.items()},
                                        {k: b.upper for k, b in conf.variables.items()},
-                                       valid=lambda aux: aux[1] == 0, batch=sm.batch)
+                                       valid=lambda aux: aux[1] == 0, batch=sm.batch, mesh=fd_mesh)
             part_imp, (imp, _), g_imp, (_, statuses) = fd(v)
             # an overflow at any point re-allocates and repeats the whole evaluation; a
             # perturbed design whose rollout went bad otherwise (a blow-up, e.g. a gap between
@@ -134,6 +137,21 @@ class _Objective:
             self.value_and_grad = sim_jit(lambda v, ref: smoothed_value_and_grad(v, ref))
         else:
             self.value_and_grad = sim_jit(jax.value_and_grad(lambda v, ref: objective(v, ref), has_aux=True))
+
+
+def spread_points(conf, params0, mesh) -> bool:
+    """Whether a finite-difference study spreads its 2 P + 1 points over the devices (True)
+    or each point's ensemble members (False): whichever repeats fewer rollouts to fill the
+    devices' shares (a share is padded with copies of its last entry), the members on a
+    tie.  E.g. 7 points x 2 members on 2 devices: the members (7 rollouts on each device;
+    the points would pad 7 to 8, 16 rollouts for 14)."""
+    if mesh is None or mesh.size == 1:
+        return False
+    n, m = mesh.size, conf.smoothing.members
+    points = 2 * sum(int(np.size(params0.solids[conf.structure][k])) for k in conf.variables) + 1
+    padded_members = points * (-(-m // n) * n) if m > 1 else points * n    # one member is not spread
+    padded_points = -(-points // n) * n * m
+    return padded_points < padded_members
 
 
 def _overflowed(status) -> bool:
