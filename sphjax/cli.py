@@ -175,29 +175,48 @@ def cmd_optimize(args) -> int:
     from sphjax import design
     from sphjax.config import ConfigError
     from sphjax.rundir import check_out, is_run_dir, mark
+    first = True                    # the process that writes (every process runs the study)
+    if args.distributed:
+        from sphjax.parallel import initialize_distributed
+        try:
+            index, count = initialize_distributed()
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        first = index == 0
+    say = print if first else (lambda *a, **k: None)
     try:
         if args.iterations is not None and args.iterations < 1:
             raise ConfigError(f"--iterations {args.iterations}: give at least 1")
-        overrides = list(args.set) + ([f"parallel.members_axis={args.members_axis}"] if args.members_axis else [])
+        axis = args.members_axis or ("devices" if args.distributed else None)    # --distributed spreads
+        overrides = list(args.set) + ([f"parallel.members_axis={axis}"] if axis else [])
         study = design.load_study(args.config, overrides, max_nodes=_max_nodes(args))
         design.make_optimizer(study.config.optimizer)          # a misspelt optimiser is bad input
         target = Path(args.out) if args.out is not None and args.out.strip() else (
             args.out if args.out is not None else Path(f"runs/design_{study.path.stem}"))
-        out = check_out(target, force=args.force and not args.resume, resume=args.resume and Path(target).exists(),
-                        kind="study")
+        if first:
+            out = check_out(target, force=args.force and not args.resume,
+                            resume=args.resume and Path(target).exists(), kind="study")
+        else:
+            out = Path(target)
         if args.resume and not (out / "state.npz").is_file():
             raise ConfigError(f"--resume: no {out / 'state.npz'} to resume from")
         check_size(study.scene, args)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if out.exists() and not args.resume:                 # a sphjax study folder, replaced with --force
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not is_run_dir(out):
-        mark(out, "study")
+    if first:
+        if out.exists() and not args.resume:                 # a sphjax study folder, replaced with --force
+            shutil.rmtree(out)
+        out.mkdir(parents=True, exist_ok=True)
+        if not is_run_dir(out):
+            mark(out, "study")
     s = study.scene
-    print(f"design study {study.path.name}: scene {s.name}, {s.n_particles} particles, "
+    if args.distributed:
+        import jax
+        say(f"distributed: {jax.process_count()} processes, {jax.device_count()} devices in all; "
+            "process 0 writes")
+    say(f"design study {study.path.name}: scene {s.name}, {s.n_particles} particles, "
           f"{s.n_frames * s.steps_per_frame} steps per rollout, structure {study.config.structure!r}, "
           f"variables {', '.join(study.config.variables)}, {study.config.smoothing.members} ensemble member(s), "
           f"{study.config.smoothing.gradient.replace('_', ' ')} gradient")
@@ -211,14 +230,16 @@ def cmd_optimize(args) -> int:
         n_points = 2 * sum(int(np.size(p0.solids[study.config.structure][k])) for k in study.config.variables) + 1
         what = (f"{n_points} finite-difference points" if sm.gradient == "finite_difference"
                 and spread_points(study.config, p0, mesh) else f"{sm.members} ensemble member(s) of each rollout")
-        print(f"parallel: the {what} spread over {mesh.size} {mesh.devices.flat[0].platform} device(s) "
-              f"(parallel.members_axis = devices)")
+        say(f"parallel: the {what} spread over {mesh.size} {mesh.devices.flat[0].platform} device(s) "
+            f"(parallel.members_axis = devices)")
     try:
-        summary = design.run_study(study, out, resume=args.resume, progress=not args.no_progress,
-                                   iterations=args.iterations)
+        summary = design.run_study(study, out, resume=args.resume, progress=first and not args.no_progress,
+                                   iterations=args.iterations, write=first, log=say)
     except (RuntimeError, ConfigError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
+    if not first:
+        return 0
     fig = design.comparison_figure(study, summary, out / "impulse_comparison.png")
     print(f"shore impulse: initial {summary['initial_impulse']:.5g} N s, best {summary['best_impulse']:.5g} N s "
           f"(iteration {summary['best_iteration']}, ratio {summary['ratio']:.3f})")
@@ -466,6 +487,10 @@ def main(argv=None) -> int:
     o.add_argument("--force", action="store_true", help="replace an existing study directory")
     o.add_argument("--iterations", type=int, default=None, help="override the number of iterations")
     o.add_argument("--no-progress", action="store_true", help="print a line per iteration instead of a bar")
+    o.add_argument("--distributed", action="store_true",
+                   help="one of several processes (hosts) of one study: jax.distributed with "
+                        "JAX_COORDINATOR_ADDRESS, JAX_NUM_PROCESSES and JAX_PROCESS_ID (or a detected "
+                        "cluster); every process runs the study over all their devices, process 0 writes")
     o.add_argument("--members-axis", choices=["none", "devices"], default=None,
                    help="devices: spread the finite-difference points (or the ensemble members) over every "
                         "device (parallel.members_axis; on a CPU make N devices with "

@@ -5,7 +5,8 @@ function over a leading axis with each device running its share (``jax.shard_map
 The design study's finite-difference points and ensemble members are independent
 rollouts: laid out on the ``members`` axis they run side by side, one share per device, with
 no communication until their results are gathered.  On one CPU, split it into N devices
-with ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` (set before JAX starts).
+with ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` (set before JAX starts); join
+several processes (hosts) with :func:`initialize_distributed`.
 """
 from __future__ import annotations
 
@@ -17,6 +18,56 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 AXIS = "members"
+
+
+#: the variables a plain multi-process launch sets on every process (a cluster's own, e.g.
+#: SLURM's or Open MPI's, are detected by ``jax.distributed`` when these are unset)
+LAUNCH_VARIABLES = ("JAX_COORDINATOR_ADDRESS", "JAX_NUM_PROCESSES", "JAX_PROCESS_ID")
+
+
+def initialize_distributed() -> tuple[int, int]:
+    """Join this process to a multi-process run (``jax.distributed.initialize``), before JAX
+    has touched a device.  With ``JAX_COORDINATOR_ADDRESS`` (host:port of process 0),
+    ``JAX_NUM_PROCESSES`` and ``JAX_PROCESS_ID`` set, those are used; otherwise JAX detects
+    the cluster (SLURM, Open MPI, ...).  On CPU the processes' collectives go through gloo.
+
+    Returns:
+      (process index, number of processes).
+
+    Raises:
+      ValueError: a launch variable is set but not usable, or none is set and no cluster is
+        detected; the message names the variable.
+    """
+    import os
+    given = {k: os.environ.get(k) for k in LAUNCH_VARIABLES}
+    kwargs = {}
+    if any(given.values()):
+        missing = [k for k, v in given.items() if not v]
+        if missing:
+            raise ValueError(f"--distributed: {', '.join(missing)} not set (a plain launch sets all of "
+                             f"{', '.join(LAUNCH_VARIABLES)} on every process)")
+        for key in ("JAX_NUM_PROCESSES", "JAX_PROCESS_ID"):
+            try:
+                int(given[key])
+            except ValueError:
+                raise ValueError(f"--distributed: {key}={given[key]!r} is not a whole number") from None
+        n, k = int(given["JAX_NUM_PROCESSES"]), int(given["JAX_PROCESS_ID"])
+        if n < 1 or not 0 <= k < n:
+            raise ValueError(f"--distributed: JAX_PROCESS_ID={k} must lie in 0..JAX_NUM_PROCESSES-1 = {n - 1}")
+        if ":" not in given["JAX_COORDINATOR_ADDRESS"]:
+            raise ValueError(f"--distributed: JAX_COORDINATOR_ADDRESS={given['JAX_COORDINATOR_ADDRESS']!r} "
+                             "is not host:port")
+        kwargs = {"coordinator_address": given["JAX_COORDINATOR_ADDRESS"], "num_processes": n, "process_id": k}
+    # the CPU devices' collectives across processes (a GPU's go through NCCL whatever this says)
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    try:
+        jax.distributed.initialize(**kwargs)
+    except (ValueError, RuntimeError) as e:
+        if not kwargs:
+            raise ValueError(f"--distributed: no cluster detected and {', '.join(LAUNCH_VARIABLES)} not set "
+                             f"({e})") from None
+        raise
+    return jax.process_index(), jax.process_count()
 
 
 def members_mesh(devices: int | None = None) -> Mesh:

@@ -34,7 +34,7 @@ def main():
 
     # central differences (3 points) of the design loss of 4 jittered members with the
     # members spread (one per device, the points vmapped around them, as a study does when
-    # that pads fewer rollouts), and of one plain rollout with the points spread (3 on 4)
+    # that pads fewer rollouts; the points spread are the two-process test's)
     scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end=0.03, dtype="float32", spacing=0.02)))
     p0 = scene.initial_params()
     v0 = {"crest_height": p0.solids["breakwater"]["crest_height"]}
@@ -48,7 +48,6 @@ def main():
         return float(value), float(grad["crest_height"]), np.asarray(statuses).tolist()
     ensemble = dict(members=4, sigma=0.05, seed=3)
     out["members"] = [fd(None, None, **ensemble), fd(mesh, None, **ensemble)]
-    out["points"] = [fd(None, None), fd(None, mesh)]
     print(json.dumps(out))
 
 

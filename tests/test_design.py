@@ -308,10 +308,11 @@ def test_finite_difference_study_regrows_overflowing_neighbour_buffers(tmp_path)
     must use the new buffers, not a cached trace holding the old ones).  A capacity factor
     of 0.375, under half the head-room needed: the first rollout overflows at 0.375 and
     0.56 and runs at 0.84 (each re-allocation is a recompile; starting at 0.25 took three,
-    at 0.05 seven)."""
+    at 0.05 seven).  The reference starts at that 0.84, so its programs are the re-allocated
+    ones (read back from the compilation cache, not compiled again)."""
     path = _study(tmp_path, smoothing={"gradient": "finite_difference", "step": 0.05}, iterations=1)
     results = {}
-    for tag, factor in (("small", 0.375), ("ok", None)):
+    for tag, factor in (("small", 0.375), ("ok", 0.375 * 1.5 * 1.5)):
         logs = []
         design.run_study(design.load_study(path), tmp_path / tag, progress=False, log=logs.append,
                          capacity_factor=factor)

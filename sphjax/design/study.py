@@ -4,6 +4,7 @@ along the budget, takes the optimiser's step and projects onto the constraints, 
 ``design.nc`` and a resume state written after every iteration."""
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
@@ -25,6 +26,7 @@ from sphjax.driver import Reallocating
 from sphjax.errors import ConfigError
 from sphjax.post.io import write_netcdf
 from sphjax.state import Status
+from sphjax.parallel import replicated
 from sphjax.xla import jit as sim_jit
 
 
@@ -93,7 +95,9 @@ class _Objective:
         self.loss = loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=sm.members,
                             sigma=sm.sigma if sm.members > 1 else 0.0, seed=sm.seed, capacity_factor=capacity,
                             with_status=True, truncate=sm.truncate, mesh=None if fd_mesh else mesh)
-        self.value = sim_jit(self.loss)
+        # every output on every device: each process of a jax.distributed study reads them all
+        jit = sim_jit if mesh is None else functools.partial(sim_jit, out_shardings=replicated(mesh))
+        self.value = jit(self.loss)
 
         def impulse_objective(v, ref):
             imp, status = self.loss(params0.with_solid(name, v))
@@ -134,9 +138,9 @@ class _Objective:
         # a fresh closure each time: jax caches traces by function, and the trace holds the
         # neighbour buffers of the loss it was made with
         if sm.gradient == "finite_difference":
-            self.value_and_grad = sim_jit(lambda v, ref: smoothed_value_and_grad(v, ref))
+            self.value_and_grad = jit(lambda v, ref: smoothed_value_and_grad(v, ref))
         else:
-            self.value_and_grad = sim_jit(jax.value_and_grad(lambda v, ref: objective(v, ref), has_aux=True))
+            self.value_and_grad = jit(jax.value_and_grad(lambda v, ref: objective(v, ref), has_aux=True))
 
 
 def spread_points(conf, params0, mesh) -> bool:
@@ -159,17 +163,20 @@ def _overflowed(status) -> bool:
 
 
 def run_study(study: Study, out: Path, resume: bool = False, progress: bool = True, iterations: int | None = None,
-              log=print, capacity_factor: float | None = None) -> dict:
+              log=print, capacity_factor: float | None = None, write: bool = True) -> dict:
     """Run (or resume) a design study into ``out``: design.nc, best_design.yaml,
     state.npz (for --resume), summary.json.  Returns the summary dict.
     ``capacity_factor``: the neighbour buffers' first head-room (default 1.3 x the
-    scene's); an overflow re-allocates them 1.5x larger and repeats the evaluation."""
+    scene's); an overflow re-allocates them 1.5x larger and repeats the evaluation.
+    ``write``: False runs the same study and writes nothing (the processes other than the
+    first of a ``jax.distributed`` study; ``resume`` still reads ``out``)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     conf, scene = study.config, study.scene
     name = conf.structure
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if write:
+        out.mkdir(parents=True, exist_ok=True)
     params0 = scene.initial_params()
     if conf.constraints.method == "projection":      # start from a feasible design
         params0 = project(scene, conf, params0)
@@ -232,7 +239,8 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
             if int(status) or not np.isfinite(gnorm):
                 rec["wall_time"] = time.perf_counter() - t0
                 history.append(rec)
-                _save(out, history, conf, vars_, opt_state, scene)
+                if write:
+                    _save(out, history, conf, vars_, opt_state, scene)
                 raise RuntimeError(f"iteration {it}: the rollout went bad ({Status.describe(int(status))}, "
                                    f"|g| = {gnorm:g}); design.nc keeps the iterations up to it")
             upd, opt_state = opt.update(coords.gradient(grad), opt_state, u)
@@ -240,19 +248,22 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
             rec["wall_time"] = time.perf_counter() - t0
             history.append(rec)
             vars_ = coords.to_v(u)
-            _save(out, history, conf, vars_, opt_state, scene)
+            if write:
+                _save(out, history, conf, vars_, opt_state, scene)
             bar.update(task, completed=it + 1, loss=float(loss), gnorm=gnorm, sec=rec["wall_time"])
             if not progress:
                 log(f"iter {it:3d}  loss {float(loss):.5g}  impulse {float(imp):.5g} N s  |g| {gnorm:.3g}  "
                     f"{rec['wall_time']:.1f} s")
     best = min(range(len(history)), key=lambda i: history[i]["loss"])
     best_vars = {k: np.asarray(history[best]["params"][k]) for k in conf.variables}
-    write_best(study, out, best_vars)
+    if write:
+        write_best(study, out, best_vars)
     summary = {"iterations": len(history), "initial_impulse": history[0]["impulse"],
                "best_iteration": best, "best_impulse": history[best]["impulse"],
                "ratio": history[best]["impulse"] / history[0]["impulse"] if history[0]["impulse"] else float("nan"),
                "best_params": {k: v.tolist() for k, v in best_vars.items()}}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if write:
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 
