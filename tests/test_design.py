@@ -15,7 +15,7 @@ from sphjax.cli import main as cli_main
 from sphjax.geometry import sdf
 
 
-def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=None):
+def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=None, alpha=None):
     """A solitary wave (H/d = 0.2) over a submerged mound towards the far wall (the shore).
 
     ``body_axis``: walls.body_axis.  The reverse-mode tests set it, as ``design.load_study``
@@ -23,10 +23,9 @@ def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=
     compiles ~30 % faster (the same maths as the per-body lists to round-off:
     tests/test_walls.py::test_body_axis_layout_is_the_same_maths).
 
-    ``tension``: eos.allow_tension.  The no-tension clamp (p >= 0, rho >= rho0) makes the
-    objective piecewise smooth with kinks wherever a free-surface particle crosses rho0, so
-    finite differences and the exact reverse-mode derivative part (23 % apart at 215 steps
-    for the crest height, measured); the check is made on the smooth law."""
+    ``tension``: eos.allow_tension (False: the design scenes' no-tension clamp p >= 0 and
+    floor rho >= rho0).  ``alpha``: the artificial viscosity (None: the default 0.02; the
+    design flumes use 0.05)."""
     return {"name": "fd_wave", "dim": 2, "dtype": dtype,
             "domain": {"lower": [0, 0], "upper": [0.6, 0.2]},
             "fluid": [{"region": {"type": "water", "level": 0.1}, "lattice": "square",
@@ -38,28 +37,34 @@ def wave_dict(t_end=0.1, dtype="float64", spacing=0.01, tension=True, body_axis=
             "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"],
             "gravity": [0, -9.81], "impulse": {"shore": "domain.upper.0"},
             "solver": {"t_end": t_end, "frame_interval": t_end / 5, "dt_factor": 0.4},
-            **({} if body_axis is None else {"walls": {"body_axis": body_axis}})}
+            **({} if body_axis is None else {"walls": {"body_axis": body_axis}}),
+            **({} if alpha is None else {"artificial_viscosity": {"alpha": alpha}})}
 
 
 @pytest.mark.slow
 def test_shore_impulse_gradient_matches_central_differences():
-    """215 steps in float64, 632 particles: reverse mode through walls, SDF, record and
-    checkpointed rollout agrees with central differences (step 6e-6 m) to 1 % in every
-    component (measured 2026-12-24: 0.03 %, 0.00 %, 0.05 %).
+    """215 steps in float64, 632 particles, in the design scenes' equations (the no-tension
+    clamp p >= 0 and floor rho >= rho0, artificial viscosity 0.05): reverse mode through
+    walls, SDF, record and checkpointed rollout agrees with central differences (step
+    1e-7 m) to 0.1 % in every component (measured 2026-12-24: 0.00 %, 0.00 %, 0.00 %; with
+    the smooth law allow_tension and viscosity 0.02 at a step of 6e-6 m, 0.03 %, 0.00 %,
+    0.05 %).  The clamp's kinks, where a particle's density crosses rho0, are too sparse
+    to fall within a step of 1e-7 m here; the 23 % once quoted against the clamp was the
+    lattice-tie kink below.
 
     The mound is moved off the lattice, as in the masked test below: at wave_dict()'s round
     numbers two lattice rows sit exactly half a spacing above the mound's crest, on the fill's
     keep-out threshold (kept since 2026-12-24, whatever the round-off), and the loss has a kink
     there (crest height: reverse mode 1.516 against central differences 1.609)."""
     jax.config.update("jax_enable_x64", True)
-    raw = wave_dict(body_axis=True)
+    raw = wave_dict(body_axis=True, tension=False, alpha=0.05)
     raw["solids"][0]["shape"].update(center=[0.3833], crest_height=0.0613, crest_width=0.0217)
-    _reverse_mode_matches_central_differences(raw, eps=6e-6)
+    _reverse_mode_matches_central_differences(raw, eps=1e-7)
 
 
-def _reverse_mode_matches_central_differences(raw, eps, structure=None):
+def _reverse_mode_matches_central_differences(raw, eps, structure=None, rel=1e-3):
     """The loss's reverse-mode gradient in the mound's centre, crest height and crest width
-    agrees with central differences of step ``eps`` to 1 % in every component."""
+    agrees with central differences of step ``eps`` to ``rel`` in every component."""
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     assert scene.n_frames * scene.steps_per_frame >= 200
     f = design.loss_fn(scene, structure=structure)
@@ -74,15 +79,17 @@ def _reverse_mode_matches_central_differences(raw, eps, structure=None):
         fd = (lj({**v0, k: v0[k] + eps}) - lj({**v0, k: v0[k] - eps})) / (2 * eps)
         ad = float(np.sum(grad[k]))
         print(f"{k}: reverse mode {ad:.6g}, central FD {float(fd):.6g}, {abs(ad / float(fd) - 1):.2%} apart")
-        assert abs(ad - float(fd)) <= 0.01 * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
+        assert abs(ad - float(fd)) <= rel * abs(float(fd)), f"{k}: reverse mode {ad:.5g}, central FD {float(fd):.5g}"
 
 
 @pytest.mark.slow
 def test_masked_shore_impulse_gradient_matches_central_differences():
     """The design studies' masked mode (fluid filled without the structure, displaced
     particles removed through their masses, massless ones frozen), 215 steps in float64:
-    reverse mode agrees with central differences (step 1e-6 m) to 1 % in every component
-    (measured 2026-12-24: 0.00 %, 0.01 %, 0.00 %; experiments/design/masked_gradient_check.py).
+    in the design scenes' equations (no-tension law, artificial viscosity 0.05): reverse mode
+    agrees with central differences (step 1e-7 m) to 0.1 % in every component (measured
+    2026-12-24: 0.00 %, 0.01 %, 0.01 %; with the smooth law and viscosity 0.02, 0.00 %,
+    0.01 %, 0.00 %; experiments/design/masked_gradient_check.py).
 
     The mound is moved off the lattice: with wave_dict()'s round numbers six fluid
     particles lie exactly on normal rays from the mound's vertices, where the wall normal
@@ -92,9 +99,9 @@ def test_masked_shore_impulse_gradient_matches_central_differences():
     micrometre scales (the partly massive particles within half a spacing of the
     structure): central differences at 3e-6 m and 1e-5 m are not the local slope."""
     jax.config.update("jax_enable_x64", True)
-    raw = wave_dict(body_axis=True)
+    raw = wave_dict(body_axis=True, tension=False, alpha=0.05)
     raw["solids"][0]["shape"].update(center=[0.3833], crest_height=0.0613, crest_width=0.0217)
-    _reverse_mode_matches_central_differences(raw, eps=1e-6, structure="breakwater")
+    _reverse_mode_matches_central_differences(raw, eps=1e-7, structure="breakwater")
 
 
 def test_mound_area_and_sdf():

@@ -1,6 +1,6 @@
 """Independent rollouts on a ``members`` mesh axis (sphjax.parallel): the same values as on
-one device, in a process split into 4 virtual CPU devices, and the config and flag that ask
-for it."""
+one device, in a process split into 4 virtual CPU devices and across two processes, and the
+config, flags and launch variables that ask for it."""
 import json
 import os
 import subprocess
@@ -15,27 +15,18 @@ from sphjax import design
 HERE = Path(__file__).resolve().parent
 
 
-@pytest.mark.slow
-def test_members_spread_over_four_devices_give_the_one_device_values():
-    """A pure function over 6 entries is bitwise the vmapped one, and so is the reverse-mode
-    gradient of their mean (a pathwise study's members); central differences
-    (3 points) of the design loss of 4 jittered members (one member per device) agree with
-    one device to float32 rounding, not bitwise: XLA
-    compiles one member's program differently from the 4-member vmap, and the free-surface
-    flow carries the last-bit differences on (measured 2026-12-24: 3e-7 relative on the
-    loss, 9e-5 on its difference; 2e-6 on the 368-step
-    flume, experiments/parallel/README.md)."""
+def test_map_members_over_four_devices_is_the_vmap_bit_for_bit():
+    """A pure function with reductions over 6 entries on 4 devices (padded to 8) is bitwise
+    the vmapped one, and so is the reverse-mode gradient of the mean (a pathwise study's
+    members).  The rollouts of a study are checked across two processes below."""
     env = dict(os.environ, XLA_FLAGS=(os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"))
     proc = subprocess.run([sys.executable, str(HERE / "parallel_cases.py")], env=env, capture_output=True,
-                          text=True, timeout=900)
+                          text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert out["devices"] == 4
     assert out["pure_bitwise"] and out["pure_shape"] == [6] and out["pure_grad_bitwise"]
-    (v1, g1, st1), (v4, g4, st4) = out["members"]
-    assert st1 == st4 == [0, 0, 0]
-    assert v4 == pytest.approx(v1, rel=3e-6)
-    assert g4 == pytest.approx(g1, rel=1e-3)        # a difference of two rollouts 0.01 m apart
+
 
 def test_parallel_section_asks_for_no_more_devices_than_there_are(tmp_path):
     """parallel.devices beyond what JAX sees is refused when the study loads, naming the key
@@ -62,9 +53,12 @@ def _free_port() -> int:
 @pytest.mark.slow
 def test_two_processes_run_one_study_and_the_first_writes_it(tmp_path):
     """``sphjax optimize --distributed`` on two local processes of 2 virtual CPU devices each
-    (jax.distributed, gloo): the study's 3 central-difference points over the 4 devices of
-    both, one iteration, gives the one-device study's loss and gradient to float32 rounding
-    (measured 2026-12-24: 1.1e-6 relative on the impulse, 1.4e-4 on the gradient); only
+    (jax.distributed, gloo): the study's 4 ensemble members, one per device of both (its 3
+    central-difference points vmapped around them), one iteration, give the one-device
+    study's loss and gradient to float32 rounding, not bitwise: XLA compiles one member's
+    program differently from the 4-member vmap, and the free-surface flow carries the
+    last-bit differences on (measured 2026-12-24: 2.8e-7 relative on the impulse, 1.8e-5 on
+    the gradient; spreading the 3 points instead, with 2 members: 1.1e-6 and 1.4e-4).  Only
     process 0 writes, and process 1 prints nothing of its own."""
     import yaml
     import xarray as xr
@@ -73,7 +67,7 @@ def test_two_processes_run_one_study_and_the_first_writes_it(tmp_path):
     (tmp_path / "design.yaml").write_text(yaml.safe_dump({
         "scene": "scene.yaml", "structure": "breakwater", "iterations": 1,
         "variables": {"crest_height": {"lower": 0.02, "upper": 0.08}},
-        "smoothing": {"members": 2, "sigma": 0.05, "gradient": "finite_difference"},
+        "smoothing": {"members": 4, "sigma": 0.05, "gradient": "finite_difference"},
         "optimizer": {"name": "adam", "learning_rate": 0.005}}))
     env = dict(os.environ, XLA_FLAGS=(os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2"),
                JAX_COORDINATOR_ADDRESS=f"localhost:{_free_port()}", JAX_NUM_PROCESSES="2")
@@ -84,7 +78,7 @@ def test_two_processes_run_one_study_and_the_first_writes_it(tmp_path):
     outs = [p.communicate(timeout=900) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs[1][1][-3000:] + outs[0][1][-3000:]
     first = outs[1][0]
-    assert "distributed: 2 processes, 4 devices in all" in first and "3 finite-difference points spread over 4" in first
+    assert "distributed: 2 processes, 4 devices in all" in first and "4 ensemble member(s) of each rollout spread over 4" in first
     own = [line for line in outs[0][0].splitlines() if line.strip() and not line.startswith("[Gloo]")]
     assert own == []                                     # process 1: nothing but gloo's connection lines
     assert sorted(p.name for p in (tmp_path / "out").iterdir() if not p.name.startswith(".")) == [
@@ -96,8 +90,8 @@ def test_two_processes_run_one_study_and_the_first_writes_it(tmp_path):
         i_a, i_b = float(a["impulse"][0]), float(b["impulse"][0])
         g_a, g_b = float(a["grad_crest_height"].values.ravel()[0]), float(b["grad_crest_height"].values.ravel()[0])
     print(f"two processes against one: impulse {abs(i_a / i_b - 1):.2g}, gradient {abs(g_a / g_b - 1):.2g} relative")
-    assert i_a == pytest.approx(i_b, rel=3e-6)
-    assert g_a == pytest.approx(g_b, rel=1e-3)
+    assert i_a == pytest.approx(i_b, rel=2e-6)
+    assert g_a == pytest.approx(g_b, rel=5e-4)
 
 
 @pytest.mark.parametrize("env, names", [

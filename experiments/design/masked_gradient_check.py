@@ -18,8 +18,15 @@ side; at --center 0.3833 --crest-height 0.0613 --crest-width 0.0217 reverse mode
 central differences at 1e-7 m agree to 1e-4 in both modes, while masked-mode differences
 at 3e-6 and 1e-5 m are 2x off (the masked loss is rough on micrometre scales).
 
+``--laws`` picks the equation of state's treatment of tension: ``tension`` (the smooth law,
+``eos.allow_tension: true``) or ``hard`` (the design scenes' no-tension clamp and floor).
+Measured 2026-12-24 (215 steps, the off-lattice design below, ``--laws hard``): reverse mode
+and central differences at 1e-7 m agree to 0.00 % (plain) and 0.01 % (masked): the clamp's
+kinks do not spoil the derivative at this step.
+
 Run: python experiments/design/masked_gradient_check.py [--t-end 0.05 0.1]
-     [--modes plain masked] [--eps 1e-5 3e-6 1e-6 1e-7] [--center 0.38] [--tag TAG]
+     [--modes plain masked] [--eps 1e-5 3e-6 1e-6 1e-7] [--center 0.38] [--laws tension hard 1]
+     [--tag TAG]
 Writes experiments/design/out/masked_gradient_check[_TAG].json.
 """
 from __future__ import annotations
@@ -42,9 +49,9 @@ ROOT = Path(__file__).resolve().parents[2]
 NAMES = ("center", "crest_height", "crest_width")
 
 
-def wave_dict(t_end=0.1, **mound):
-    """tests/test_design.py's wave_dict() (float64, spacing 0.01 m, allow_tension), with
-    the mound's shape entries replaced by ``mound``."""
+def wave_dict(t_end=0.1, tension=True, **mound):
+    """tests/test_design.py's wave_dict() (float64, spacing 0.01 m, allow_tension unless
+    ``tension`` is False), with the mound's shape entries replaced by ``mound``."""
     shape = {"type": "mound", "center": [0.38], "base": -0.01, "crest_height": 0.06, "crest_width": 0.02,
              "slope": 1.0, **mound}
     return {"name": "fd_wave", "dim": 2, "dtype": "float64",
@@ -53,14 +60,14 @@ def wave_dict(t_end=0.1, **mound):
                        "initial": {"type": "solitary_wave", "height": 0.02, "crest": 0.12, "depth": 0.1}}],
             "solids": [{"name": "breakwater", "shape": shape}],
             "particles": {"spacing": 0.01, "hdx": 1.3}, "kernels": {"default": "wendland_c2"},
-            "eos": {"max_speed": 1.0, "allow_tension": True},
+            "eos": {"max_speed": 1.0, "allow_tension": tension},
             "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"],
             "gravity": [0, -9.81], "impulse": {"shore": "domain.upper.0"},
             "solver": {"t_end": t_end, "frame_interval": t_end / 5, "dt_factor": 0.4}}
 
 
-def check(t_end, mode, eps_list, mound):
-    scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end, **mound)))
+def check(t_end, mode, eps_list, mound, law="tension"):
+    scene = sphjax.build_scene(sphjax.parse_config(wave_dict(t_end, law == "tension", **mound)))
     f = design.loss_fn(scene, structure="breakwater" if mode == "masked" else None)
     p0 = scene.initial_params()
     v0 = {k: p0.solids["breakwater"][k] for k in NAMES}
@@ -77,7 +84,7 @@ def check(t_end, mode, eps_list, mound):
         # one-sided differences at the smallest step: they part where the loss has a kink
         one_sided[k] = ((float(value) - down) / eps, (up - float(value)) / eps)
     return {"t_end": t_end, "steps": scene.n_frames * scene.steps_per_frame, "mode": mode,
-            "n_particles": scene.n_particles, "loss": float(value), "reverse_s": t_ad,
+            "law": law, "n_particles": scene.n_particles, "loss": float(value), "reverse_s": t_ad,
             "reverse": {k: float(np.sum(grad[k])) for k in NAMES},
             "fd": {k: {f"{e:g}": v for e, v in fd[k].items()} for k in NAMES}, "one_sided": one_sided,
             "mound": mound}
@@ -91,6 +98,9 @@ def main(argv=None):
     ap.add_argument("--center", type=float, default=0.38, help="the mound's centre x, m")
     ap.add_argument("--crest-height", type=float, default=0.06, help="m")
     ap.add_argument("--crest-width", type=float, default=0.02, help="m")
+    ap.add_argument("--laws", nargs="+", default=["tension"], choices=["tension", "hard"],
+                    help="tension (eos.allow_tension true) or hard (the design scenes' no-tension clamp "
+                         "p >= 0 and floor rho >= rho0)")
     ap.add_argument("--tag", default="")
     args = ap.parse_args(argv)
     args.eps = sorted(args.eps, reverse=True)
@@ -99,19 +109,18 @@ def main(argv=None):
     print(f"mound {mound}")
     eh = " | ".join(f"FD {e:g}" for e in args.eps)
     e = f"{args.eps[-1]:g}"
-    print(f"| mode | steps | variable | reverse mode | {eh} | rel. diff to FD {e} | one-sided {e} (-, +) |")
-    print("|---" * (6 + len(args.eps)) + "|")
-    for t_end in args.t_end:
-        for mode in args.modes:
-            r = check(t_end, mode, args.eps, mound)
-            rows.append(r)
-            for k in NAMES:
-                ad, fds = r["reverse"][k], r["fd"][k]
-                ref = fds[f"{args.eps[-1]:g}"]
-                cells = " | ".join(f"{fds[f'{e:g}']:.6g}" for e in args.eps)
-                lo, hi = r["one_sided"][k]
-                print(f"| {mode} | {r['steps']} | {k} | {ad:.6g} | {cells} | {(ad - ref) / abs(ref):+.2%} "
-                      f"| {lo:.6g}, {hi:.6g} |", flush=True)
+    print(f"| law | mode | steps | variable | reverse mode | {eh} | rel. diff to FD {e} | one-sided {e} (-, +) |")
+    print("|---" * (7 + len(args.eps)) + "|")
+    for law, t_end, mode in ((a, b, c) for a in args.laws for b in args.t_end for c in args.modes):
+        r = check(t_end, mode, args.eps, mound, law)
+        rows.append(r)
+        for k in NAMES:
+            ad, fds = r["reverse"][k], r["fd"][k]
+            ref = fds[f"{args.eps[-1]:g}"]
+            cells = " | ".join(f"{fds[f'{e:g}']:.6g}" for e in args.eps)
+            lo, hi = r["one_sided"][k]
+            print(f"| {law} | {mode} | {r['steps']} | {k} | {ad:.6g} | {cells} | {(ad - ref) / abs(ref):+.2%} "
+                  f"| {lo:.6g}, {hi:.6g} |", flush=True)
     out = ROOT / "experiments" / "design" / "out" / f"masked_gradient_check{'_' + args.tag if args.tag else ''}.json"
     out.write_text(json.dumps(rows, indent=2))
     print(f"wrote {out}")

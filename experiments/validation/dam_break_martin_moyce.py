@@ -35,12 +35,13 @@ A = 0.05715
 G = 9.81
 
 
-def run_case(resolution: int, t_end: float, wall_friction: float | None = None):
+def run_case(resolution: int, t_end: float, wall_friction: float | None = None, extra: list[str] = ()):
     """Run configs/dam_break_2d.yaml at a/dx = ``resolution`` to ``t_end`` s; return metrics.
-    ``wall_friction``: roughness k_s (m) of the ``wall_friction`` effect, None for without."""
+    ``wall_friction``: roughness k_s (m) of the ``wall_friction`` effect, None for without;
+    ``extra``: more config overrides (KEY=VALUE)."""
     path = ROOT / "configs" / "dam_break_2d.yaml"
     overrides = [f"particles.spacing={A / resolution!r}", f"solver.t_end={t_end}",
-                 "solver.frame_interval=0.005", "solver.chunk_frames=8"]
+                 "solver.frame_interval=0.005", "solver.chunk_frames=8", *extra]
     if wall_friction is not None:
         effects = list(sphjax.load_config(path).effects) + ["wall_friction"]
         overrides += [f"effects={json.dumps(effects)}", f"wall_friction.roughness={wall_friction!r}"]
@@ -81,12 +82,16 @@ def main(argv=None):
                     help="end time, s (T = 3.3 at 0.178 s; tau = 3.06, the last Table 6 point, at 0.234 s)")
     ap.add_argument("--wall-friction", type=float, default=None, metavar="KS",
                     help="add the wall_friction effect with Nikuradse roughness KS, m (0: smooth)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config override for every run (e.g. eos.no_tension_width=1)")
+    ap.add_argument("--tag", default="", help="suffix of the saved curves' file names")
     args = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     cases = []
-    suffix = "" if args.wall_friction is None else f"_friction{args.wall_friction:g}"
+    suffix = ("" if args.wall_friction is None else f"_friction{args.wall_friction:g}") + (
+        f"_{args.tag}" if args.tag else "")
     for res in args.resolution:
-        cases.append(run_case(res, args.t_end, args.wall_friction))
+        cases.append(run_case(res, args.t_end, args.wall_friction, args.set))
         report(cases[-1])
         np.savez(OUT / f"martin_moyce_a{res}{suffix}.npz", time=cases[-1]["time"], front=cases[-1]["front"],
                  height=cases[-1]["height"])

@@ -29,9 +29,11 @@ OUT = Path(__file__).resolve().parent / "out"
 DEPTH = 1.0  # H of the config, m
 
 
-def run_case(spacing: float | None, t_end: float | None):
-    """Run the tank; return the scene, result, wall time and the measured metrics."""
-    overrides = ([f"particles.spacing={spacing!r}"] if spacing else []) + ([f"solver.t_end={t_end!r}"] if t_end else [])
+def run_case(spacing: float | None, t_end: float | None, extra: list[str] = ()):
+    """Run the tank; return the scene, result, wall time and the measured metrics.
+    ``extra``: more config overrides (KEY=VALUE)."""
+    overrides = (([f"particles.spacing={spacing!r}"] if spacing else []) + ([f"solver.t_end={t_end!r}"] if t_end else [])
+                 + list(extra))
     scene = sphjax.load_scene(ROOT / "configs" / "hydrostatic_2d.yaml", overrides)
     print(f"dx = {scene.spacing:g} m (H/dx = {DEPTH / scene.spacing:.0f}), h = {scene.smoothing_length:g} m: "
           f"{scene.n_particles} particles, dt = {scene.dt:.3g} s, {scene.n_frames * scene.steps_per_frame} steps",
@@ -87,8 +89,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spacing", type=float, default=None, help="dx in m (default: the config's)")
     ap.add_argument("--t-end", type=float, default=None, help="end time in s (default: the config's)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config override (e.g. eos.no_tension_width=1)")
+    ap.add_argument("--tag", default="", help="suffix of the figure's file name")
     args = ap.parse_args(argv)
-    scene, result, wall, data, m = run_case(args.spacing, args.t_end)
+    scene, result, wall, data, m = run_case(args.spacing, args.t_end, args.set)
     print(f"wall time {wall:.0f} s ({result.stats['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s), "
           f"free surface at {m['surface']:.4f} m, {m['checked']} particles checked")
     print(f"  pressure: worst |p - rho0 g (H - y)| / rho0 g (H - y) = {m['p_err_max']:.2%}, mean {m['p_err_mean']:+.2%}"
@@ -98,7 +103,7 @@ def main(argv=None):
     print(f"  particle positions outside the tank (all frames): {m['outside']}"
           f"  ({'PASS' if m['outside'] == 0 and result.error is None else 'FAIL'})")
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / "hydrostatic.png"
+    path = OUT / f"hydrostatic{'_' + args.tag if args.tag else ''}.png"
     plot(scene, data, path)
     print(f"wrote {path}")
 
