@@ -230,8 +230,11 @@ def cmd_optimize(args) -> int:
         n_points = 2 * sum(int(np.size(p0.solids[study.config.structure][k])) for k in study.config.variables) + 1
         what = (f"{n_points} finite-difference points" if sm.gradient == "finite_difference"
                 and spread_points(study.config, p0, mesh) else f"{sm.members} ensemble member(s) of each rollout")
-        say(f"parallel: the {what} spread over {mesh.size} {mesh.devices.flat[0].platform} device(s) "
-            f"(parallel.members_axis = devices)")
+        if sm.gradient != "finite_difference" and sm.members == 1:
+            say("parallel: a pathwise gradient of one rollout has nothing to spread; it runs on one device")
+        else:
+            say(f"parallel: the {what} spread over {mesh.size} {mesh.devices.flat[0].platform} device(s) "
+                f"(parallel.members_axis = devices)")
     try:
         summary = design.run_study(study, out, resume=args.resume, progress=first and not args.no_progress,
                                    iterations=args.iterations, write=first, log=say)

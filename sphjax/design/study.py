@@ -24,9 +24,9 @@ from sphjax.design.loss import loss_fn
 from sphjax.design.problem import Study, material, members_mesh_of
 from sphjax.driver import Reallocating
 from sphjax.errors import ConfigError
+from sphjax.parallel import replicated
 from sphjax.post.io import write_netcdf
 from sphjax.state import Status
-from sphjax.parallel import replicated
 from sphjax.xla import jit as sim_jit
 
 
@@ -91,6 +91,8 @@ class _Objective:
         name = conf.structure
         # parallel.members_axis: the ensemble members, or the finite-difference points, over the devices
         mesh = members_mesh_of(conf)
+        if sm.gradient != "finite_difference" and sm.members == 1:
+            mesh = None         # one rollout: nothing to spread (every device would repeat it)
         fd_mesh = mesh if sm.gradient == "finite_difference" and spread_points(conf, params0, mesh) else None
         self.loss = loss_fn(scene, conf.loss.kind, conf.loss.part, structure=name, members=sm.members,
                             sigma=sm.sigma if sm.members > 1 else 0.0, seed=sm.seed, capacity_factor=capacity,
