@@ -79,8 +79,11 @@ def test_two_processes_run_one_study_and_the_first_writes_it(tmp_path):
     assert [p.returncode for p in procs] == [0, 0], outs[1][1][-3000:] + outs[0][1][-3000:]
     first = outs[1][0]
     assert "distributed: 2 processes, 4 devices in all" in first and "4 ensemble member(s) of each rollout spread over 4" in first
-    own = [line for line in outs[0][0].splitlines() if line.strip() and not line.startswith("[Gloo]")]
-    assert own == []                                     # process 1: nothing but gloo's connection lines
+    # process 1: nothing but gloo's connection lines ("[Gloo] Rank 2 is connected to 3 peer
+    # ranks. Expected number of connected peer ranks is : 3"), which its threads may interleave
+    own = [line for line in outs[0][0].splitlines()
+           if line.strip() and "[Gloo]" not in line and "peer ranks" not in line]
+    assert own == []
     assert sorted(p.name for p in (tmp_path / "out").iterdir() if not p.name.startswith(".")) == [
         "best_design.yaml", "design.nc", "impulse_comparison.png", "state.npz", "summary.json"]
 
