@@ -167,7 +167,9 @@ def cmd_export(args) -> int:
         return 2
     for note in done.notes:
         print(note)
-    print(f"wrote {done.pvd} ({len(done.frames)} frames) and {len(done.solids)} solid surface(s) in {done.folder}")
+    bodies = f", {len(done.bodies)} body surface series" if done.bodies else ""
+    print(f"wrote {done.pvd} ({len(done.frames)} frames) and {len(done.solids)} solid surface(s){bodies} "
+          f"in {done.folder}")
     return 0
 
 
@@ -313,7 +315,7 @@ def cmd_compare(args) -> int:
     and inundation (sphjax.post.compare)."""
     import numpy as np
 
-    from sphjax.config import ConfigError, load_config, parse_config
+    from sphjax.config import ConfigError, load_config
     from sphjax.observers import impulse
     from sphjax.post import compare
     from sphjax.post.io import write_netcdf
@@ -338,11 +340,9 @@ def cmd_compare(args) -> int:
         target = Path(args.out) if args.out is not None and args.out.strip() else (
             args.out if args.out is not None else Path(f"runs/compare_{conf.name}"))
         out = check_out(target, force=args.force, kind="comparison")
-        raw = conf.model_dump(mode="json")
-        raw["solids"] = [s for s in raw["solids"] if s["name"] != args.without]
         labels = (f"with_{args.without}", f"without_{args.without}")
         scenes = {labels[0]: build_scene(conf, max_nodes=_max_nodes(args)),
-                  labels[1]: build_scene(parse_config(raw), max_nodes=_max_nodes(args))}
+                  labels[1]: build_scene(compare.without(conf, args.without), max_nodes=_max_nodes(args))}
         for scene in scenes.values():
             check_size(scene, args)
         shore = impulse.shore_name(scenes[labels[0]])

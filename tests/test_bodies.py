@@ -10,6 +10,7 @@ import pytest
 
 import sphjax
 from sphjax.bodies import rigid_bodies_for
+from sphjax.bodies.engine import _mjx
 from sphjax.config import ConfigError
 from sphjax.simulate import build
 
@@ -48,6 +49,21 @@ def float_dict(**kw):
                   "density": 500.0}]}, "bodies.0.name"),
     ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
                   "density": 500.0, "free": ["y"], "velocity": [1.0, 0.0]}]}, "bodies.0"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
+                  "density": 500.0, "hinge": {"point": [0.3, 0.25]}, "free": ["x", "rotation"]}]}, "bodies.0: free"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
+                  "density": 500.0, "hinge": {"point": [0.3, 0.25], "axis": [0.0, 0.0, 1.0]}}]}, "bodies.0.hinge.axis"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
+                  "density": 500.0, "hinge": {"point": [0.3]}}]}, "bodies.0.hinge.point"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05}, "density": 500.0,
+                  "moorings": [{"anchor": [0.3, 0.15], "fairlead": [0.3, 0.15], "stiffness": 10.0}]}]},
+     "bodies.0.moorings.0"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05}, "density": 500.0,
+                  "moorings": [{"anchor": [0.3, 0.0, 0.0], "fairlead": [0.3, 0.15], "stiffness": 10.0}]}]},
+     "bodies.0.moorings.0.anchor"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05}, "density": 500.0,
+                  "moorings": [{"anchor": [0.3, 0.0], "fairlead": [0.3, 0.15], "stiffness": -1.0}]}]},
+     "stiffness"),
 ])
 def test_bad_bodies_config_names_the_key(change, key):
     raw = float_dict()
@@ -206,6 +222,112 @@ def test_gradient_of_a_body_position_by_a_breakwater_parameter_matches_central_d
     assert abs(grad - fd) <= 1e-3 * abs(fd), (grad, fd)
 
 
+def _engine_run(raw, n_steps, *names, kinematics=True):
+    """The engine alone (no water force) over ``n_steps`` fluid steps: the bodies, the scene,
+    each step's pose of the bodies ``names`` and (``kinematics``) MuJoCo's own body positions
+    (xpos)."""
+    sphjax.xla.enable_dtype(raw.get("dtype", "float32"))
+    scene = sphjax.build_scene(sphjax.parse_config(raw))
+    bodies = rigid_bodies_for(scene)
+    _, mjx = _mjx()
+
+    @jax.jit
+    def run(s):
+        def one(s, _):
+            s = bodies.advance(s, 0.0)
+            xpos = (mjx.kinematics(bodies.mjx_model, bodies.data0.replace(qpos=s["qpos"])).xpos if kinematics
+                    else None)
+            return s, ({n: bodies.poses(s)[n] for n in names}, xpos, s.get("mooring_tension"))
+        return jax.lax.scan(one, s, None, length=n_steps)
+    state, out = run(jax.tree.map(jnp.asarray, bodies.init_state(np.dtype(scene.dtype))))
+    return bodies, scene, state, jax.tree.map(np.asarray, out)
+
+
+K_LINE = 2000.0       # N/m per m, the test lines' stiffness
+
+
+def _hung(name, x0, **kw):
+    """A box hung from a vertical line (free to heave only)."""
+    return {"name": name, "shape": {"type": "box", "lower": [x0, 0.22], "upper": [x0 + 0.1, 0.26]}, "density": 500.0,
+            "free": ["y"], "moorings": [{"anchor": [x0 + 0.05, 0.29], "fairlead": [x0 + 0.05, 0.26],
+                                         "stiffness": K_LINE, **kw}]}
+
+
+def _flap(dim):
+    """A flap 0.04 m x 0.1 m (0.1 m wide in 3D) hinged at its top edge, pushed at 0.3 rad/s
+    (in 2D with two hung boxes beside it, one on a taut line and one on a slack line)."""
+    if dim == 2:
+        return float_dict(dtype="float64", bodies=[
+            {"name": "flap", "shape": {"type": "box", "lower": [0.28, 0.15], "upper": [0.32, 0.25]}, "density": 500.0,
+             "hinge": {"point": [0.3, 0.25]}, "angular_velocity": 0.3},
+            _hung("taut", 0.05), _hung("slack", 0.42, length=0.05)])
+    return {"name": "flap3d", "dim": 3, "dtype": "float64", "domain": {"lower": [0.0, 0.0, 0.0], "upper": [0.6, 0.6, 0.4]},
+            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]},
+                       "lattice": "cubic", "initial": {"type": "hydrostatic"}}],
+            "bodies": [{"name": "flap", "shape": {"type": "box", "lower": [0.28, 0.3, 0.15], "upper": [0.32, 0.4, 0.25]},
+                        "density": 500.0, "hinge": {"point": [0.3, 0.35, 0.25], "axis": [0.0, 1.0, 0.0]},
+                        "angular_velocity": [0.0, 0.3, 0.0]}],
+            "particles": {"spacing": 0.05}, "effects": ["gravity", "pressure", "walls", "bodies"],
+            "gravity": [0.0, 0.0, -9.81], "solver": {"t_end": 0.1, "frame_interval": 0.1}}
+
+
+@pytest.fixture(scope="module")
+def engine_2d():
+    """The engine alone on the 2D flap and hung boxes, 6,000 steps (one compile for both tests)."""
+    return _engine_run(_flap(2), 6000, "flap", "taut", "slack")
+
+
+def test_a_mooring_line_is_a_pull_only_spring(engine_2d):
+    """The engine alone: a box hung from a taut vertical line (free to heave only) oscillates
+    about its weight's stretch m g / k with the period 2 pi sqrt(m / k) (measured 0.005 %),
+    the line's peak tension twice its weight; a box on a line 2 cm longer than its start
+    distance falls freely (the line slack, no tension) until the line is taut."""
+    g = 9.81
+    bodies, scene, state, (poses, _, tension) = engine_2d
+    m = float(bodies.masses()[1])
+    y = poses["taut"]["origin"][:, 1] - 0.24
+    dt = scene.dt
+    crossings = np.nonzero(np.diff(np.sign(y + m * g / K_LINE)))[0]
+    period = 2 * np.mean(np.diff(crossings)) * dt
+    assert period == pytest.approx(2 * np.pi * np.sqrt(m / K_LINE), rel=2e-3), period
+    assert -y.min() == pytest.approx(2 * m * g / K_LINE, rel=1e-2)
+    assert float(state["peak_mooring_tension"][0]) == pytest.approx(2 * m * g, rel=1e-2)
+    # the slack line: free fall through its 2 cm of slack, no tension; then it pulls
+    t = dt * np.arange(1, len(y) + 1)
+    fall = poses["slack"]["origin"][:, 1] - 0.24
+    free = t < np.sqrt(2 * 0.02 / g) - 2 * dt
+    assert np.all(tension[free, 1] == 0.0) and tension[:, 1].max() > m * g
+    assert np.allclose(fall[free], -0.5 * g * t[free] ** 2, atol=2 * g * dt * t[free].max())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_hinged_body_turns_about_its_pivot(dim, request):
+    """The engine alone: a flap hinged at its top swings about the pivot as a compound
+    pendulum (period 2 pi sqrt(I_p / (m g d)) within 0.1 %: measured 0.002 % in 2D); its
+    origin is MuJoCo's own body position, at its distance from the pivot, and its velocity
+    omega x r."""
+    raw = _flap(dim)
+    pivot = np.asarray(raw["bodies"][0]["hinge"]["point"])
+    bodies, scene, state, (poses, xpos, _) = (request.getfixturevalue("engine_2d") if dim == 2
+                                              else _engine_run(raw, 6000, "flap"))
+    p = poses["flap"]
+    o = p["origin"]
+    mine = xpos[:, bodies.layouts[0].mj_body]
+    assert np.abs(o - (mine[:, [0, 2]] if dim == 2 else mine)).max() < 1e-9
+    assert np.abs(np.linalg.norm(o - pivot, axis=1) - 0.05).max() < 1e-9
+    m = float(bodies.masses()[0])
+    inertia = m * (0.04 ** 2 + 0.1 ** 2) / 12 + m * 0.05 ** 2
+    angle = p["angle"] if dim == 2 else np.arctan2(p["rotation"][:, 0, 2], p["rotation"][:, 0, 0])
+    assert 0.02 < np.abs(angle).max() < 0.03
+    crossings = np.nonzero(np.diff(np.sign(angle)))[0]
+    period = 2 * np.mean(np.diff(crossings)) * scene.dt
+    assert period == pytest.approx(2 * np.pi * np.sqrt(inertia / (m * 9.81 * 0.05)), rel=1e-3)
+    arm = o - pivot
+    w = p["angular_velocity"]
+    expected = w[:, :1] * np.stack([-arm[:, 1], arm[:, 0]], -1) if dim == 2 else np.cross(w, arm)
+    assert np.allclose(p["velocity"], expected, atol=1e-12)
+
+
 def test_a_body_rests_on_the_coast_height_field():
     """The engine alone (no water force): a crate dropped on the dry beach of the bundled
     Synolakis profile (1:19.85) comes to rest on it, its bottom within 1 mm of the profile's
@@ -262,3 +384,33 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block():
     assert abs(float(crate["origin"][2]) - half) < 1e-3         # lying on the floor on one face
     assert abs(float(log["origin"][2]) - (0.2 + 0.03)) < 1e-3   # standing on the block
     assert float(jnp.linalg.norm(crate["velocity"])) < 1e-2 and float(jnp.linalg.norm(log["velocity"])) < 1e-2
+
+
+def test_compare_reports_a_body_outcome_with_its_spread():
+    """``sphjax compare`` of a debris scene: the variant without the seawall drops it from the
+    impulse record's parts too (it would be refused otherwise), and each member's body outcome
+    (peak contact force, where it ended, ...) is a measure with its spread and significance;
+    a position changes by a distance, landward or seaward."""
+    from sphjax.post import compare
+    conf = sphjax.load_config("debris_2d")
+    bare = compare.without(conf, "seawall")
+    assert [s.name for s in bare.solids] == ["beach"] and "seawall" not in (bare.impulse.parts or [])
+    sphjax.build_scene(bare)                                       # builds: the parts name only walls it has
+    scene = sphjax.build_scene(conf)
+
+    def frames(end_x, contact):
+        t = np.linspace(0.0, 1.0, 3)
+        x = np.stack([np.tile([0.74, 0.02], (3, 1)) + np.outer(t, [end_x - 0.74, 0.0])], 1)
+        return {"time": t, "body_origin": x, "body_force": np.full((3, 1, 2), [3.0, 4.0]),
+                "body_peak_contact_force": np.full((3, 1), contact), "body_peak_contact_time": np.full((3, 1), 0.5)}
+    m = compare.body_measures(scene, frames(1.25, 1700.0))
+    assert m == pytest.approx({"body:container:peak_contact_force": 1700.0, "body:container:peak_contact_force_time": 0.5,
+                               "body:container:peak_fluid_force": 5.0, "body:container:final_x": 1.25,
+                               "body:container:travel": 0.51})
+    members = {"with_seawall": [compare.body_measures(scene, frames(x, c)) for x, c in ((1.25, 1700.0), (1.26, 1500.0))],
+               "without_seawall": [compare.body_measures(scene, frames(x, c)) for x, c in ((1.9, 3500.0), (1.95, 3300.0))]}
+    text, rows = compare.report("seawall", ("with_seawall", "without_seawall"), members, 2, "beach")
+    assert [r["key"].split(":")[2] for r in rows] == ["peak_contact_force", "peak_fluid_force", "final_x", "travel"]
+    assert "the seawall cuts the peak contact force of body container (solids, bodies, domain) by 52.9 %" in text
+    assert "the seawall moves the final position of body container along x 67 cm" in text and "seaward" in text
+    assert compare.body_measures(sphjax.build_scene(sphjax.load_config("dam_break_2d")), {"time": [0.0]}) == {}

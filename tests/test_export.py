@@ -37,12 +37,16 @@ def _run(tmp: Path, raw: dict) -> Path:
 
 def _scene_2d(tmp: Path) -> dict:
     """A 2D dam break (~170 particles, 3 frames) with a mound in the tank, a ramp coast from a
-    profile at its far end, and the optional colour and free-surface fields."""
+    profile at its far end, the optional colour and free-surface fields, and a rigid box
+    thrown turning through the air above the tank (the bodies effect)."""
     (tmp / "ramp.csv").write_text("x,z\n0,-0.01\n0.16,-0.01\n0.2286,0.04\n")
     return dam_break_dict(
         spacing=0.006, t_end=0.02, frame=0.01, coast={"profile": str(tmp / "ramp.csv")},
         solids=[{"name": "mound", "shape": {"type": "mound", "center": [2.6 * A], "base": 0.0,
                                             "crest_height": 0.4 * A, "crest_width": 0.2 * A, "slope": 1.0}}],
+        bodies=[{"name": "box", "shape": {"type": "box", "lower": [1.5 * A, 2.2 * A], "upper": [1.9 * A, 2.5 * A]},
+                 "density": 500.0, "velocity": [0.5, 0.0], "angular_velocity": 4.0}],
+        effects=["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "bodies"],
         output={"fields": ["colour", "free_surface"]})
 
 
@@ -159,6 +163,36 @@ def test_2d_run_exports_every_frame_field_and_contour(run_2d, capsys):
         lo, hi = ds.attrs["domain_lower"], ds.attrs["domain_upper"]
         assert len(box.cells_dict["line"]) == 4
         assert np.allclose(box.points.min(0), [lo[0], 0, lo[1]]) and np.allclose(box.points.max(0), [hi[0], 0, hi[1]])
+
+
+def test_a_rigid_body_surface_follows_its_pose(run_2d, tmp_path, capsys):
+    """The bodies effect: each body's surface is a time series (bodies/<name>.pvd), in every
+    frame on the body's shape at that frame's pose in result.nc (a box thrown turning: its
+    contour, moved back to where it started, lies on the box's SDF), with the rigid
+    velocity v + omega x r at each point."""
+    vtk = tmp_path / "vtk"
+    assert main(["export", str(run_2d), "--out", str(vtk)]) == 0
+    assert "and 2 solid surface(s), 1 body surface series in" in capsys.readouterr().out
+    conf = parse_config(read_yaml(run_2d / "config.yaml"))
+    shape = conf.bodies[0].shape
+    centre = np.asarray(shape.params()["center"], float)
+    with xr.open_dataset(run_2d / "result.nc") as ds:
+        times = ds["time"].values
+        entries = _pvd(vtk / "bodies" / "box.pvd")
+        assert [t for t, _ in entries] == pytest.approx(list(times)) and len(entries) == 3
+        for k, (_, rel) in enumerate(entries):
+            m = meshio.read(vtk / "bodies" / rel)
+            assert len(m.cells_dict["line"]) > 20 and np.all(m.points[:, 1] == 0)
+            o = ds["body_position"].values[k, 0]
+            a = float(ds["body_angle"].values[k, 0])
+            rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+            r = m.points[:, [0, 2]] - o
+            d, _ = _solid_sdf(shape, jnp.asarray(r @ rot + centre))      # R^T r, back where it started
+            assert np.abs(d).max() < 0.05 * ds.attrs["spacing"], k
+            w, v = float(ds["body_angular_velocity"].values[k, 0]), ds["body_velocity"].values[k, 0]
+            u = m.point_data["velocity [m s-1]"][:, [0, 2]]
+            assert np.allclose(u, v + w * np.stack([-r[:, 1], r[:, 0]], -1), atol=1e-6)
+        assert abs(a) > 0.05 and np.linalg.norm(o - centre) > 0.005    # it moved and turned
 
 
 @pytest.mark.slow

@@ -15,7 +15,7 @@ import sphjax
 from sphjax.cli import main as cli_main
 from sphjax.observers import impulse
 from sphjax.observers.inundation import limits
-from sphjax.runner import run
+from sphjax.runner import run, still_water_load
 
 pytestmark = pytest.mark.xdist_group("main_job_measures")
 
@@ -24,9 +24,13 @@ FLUME = "breakwater_flume_2d"          # d/dx = 5: 351 particles
 
 @pytest.fixture(scope="module")
 def flume_runs():
+    """The wave and a jittered tank at rest, both against one still-water companion run (the
+    two scenes' companions are the same scene: the flume at rest, the same dt and sound speed)."""
     wave = sphjax.load_scene(FLUME, ["impulse.still_water=true"])
     rest = sphjax.load_scene(FLUME, ["fluid.0.initial.type=hydrostatic", "impulse.still_water=true"])
-    return {"wave": run(wave), "rest": run(rest, jitter=(0.05, 1))}
+    assert (rest.dt, rest.sound_speed) == (wave.dt, wave.sound_speed)
+    still = still_water_load(wave)
+    return {"wave": run(wave, still_water=still), "rest": run(rest, jitter=(0.05, 1), still_water=still)}
 
 
 def test_a_tank_at_rest_books_no_dynamic_impulse(flume_runs):

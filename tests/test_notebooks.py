@@ -89,19 +89,21 @@ CONFIG = Path({str(ROOT / "configs" / "tsunami_beach_2d.yaml")!r})
 
 @pytest.mark.slow
 def test_breakwater_design_notebook(tmp_path, monkeypatch):
-    """Two iterations of the run-up design study with one ensemble member (plain rollouts,
-    so the study's loss and the notebook's impulse map come from the same rollout)."""
+    """One iteration of the run-up design study with one ensemble member (plain rollouts,
+    so the study's loss and the notebook's impulse map come from the same rollout): the
+    notebook end to end (an optimiser's steps are tests/test_design.py's; a second
+    iteration here took another 9 rollouts of the full horizon)."""
     monkeypatch.chdir(tmp_path)
     ns = run_notebook(NOTEBOOKS / "02_breakwater_design.ipynb", f"""
 from pathlib import Path
 DESIGN = Path({str(ROOT / "configs" / "breakwater_design_runup_2d.yaml")!r})
-ITERATIONS = 2
+ITERATIONS = 1
 OVERRIDES = ["smoothing.members=1"]
 OUT = Path("design")
 """)
     ds = ns["ds"]
     budget = ns["conf"].constraints.budget
-    assert ds.sizes["iteration"] == 2 and (tmp_path / "design" / "best_design.yaml").is_file()
+    assert ds.sizes["iteration"] == 1 and (tmp_path / "design" / "best_design.yaml").is_file()
     # every design holds the material budget, and the start is on it (equal budget)
     assert float(ds.material.max()) <= budget * (1 + 1e-5)
     assert float(ds.material[0]) == pytest.approx(budget, rel=1e-3)

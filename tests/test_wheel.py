@@ -51,10 +51,6 @@ def test_the_installed_package_is_the_wheel_and_ships_its_scenes(installed):
 
 def test_run_bundled_scenes_by_name_from_an_empty_folder(installed):
     _, work = installed
-    r = _sphjax(installed, "run", "dam_break_2d", "--no-progress", "--set", "particles.spacing=0.006",
-                "--set", "solver.t_end=0.01")
-    assert r.returncode == 0, r.stderr
-    assert (work / "runs" / "dam_break_2d" / "result.nc").is_file()
     # the main job's scene: its mesh coast is package data (built, not run: the compare below runs)
     env, _ = installed
     built = subprocess.run([sys.executable, "-c", "from sphjax.config import load_config; "
@@ -65,12 +61,14 @@ def test_run_bundled_scenes_by_name_from_an_empty_folder(installed):
     assert built.returncode == 0, built.stderr
     n, mesh = built.stdout.split()
     assert int(n) > 100 and mesh.startswith(env["PYTHONPATH"]) and mesh.endswith("bay_coast.stl")
-    # the main job's command, with and without a breakwater, on the 2D flume (coarse, short)
+    # the main job's command, with and without a breakwater, on the 2D flume (coarse, short),
+    # into its default folder under runs/ (each variant's run folder in it)
     r = _sphjax(installed, "compare", "breakwater_flume_2d", "--without", "breakwater", "--no-progress",
-                "--out", "runs/compare", "--members", "1", "--set", "particles.spacing=0.04",
-                "--set", "solver.t_end=0.1")
+                "--members", "1", "--set", "particles.spacing=0.04", "--set", "solver.t_end=0.1",
+                "--set", "impulse.still_water=false")            # no still-water runs: two compiles fewer
     assert r.returncode == 0, r.stderr
-    assert (work / "runs" / "compare" / "comparison.txt").is_file()
+    out = work / "runs" / "compare_breakwater_flume_2d"
+    assert (out / "comparison.txt").is_file() and (out / "with_breakwater" / "result.nc").is_file()
 
 
 def test_optimize_and_bench_from_an_empty_folder(installed):

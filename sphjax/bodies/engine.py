@@ -72,13 +72,17 @@ class BodyLayout:
 
     ``translation``: (scene axis, qpos index, qvel index) of each free slide; ``rotation``:
     the hinge's (qpos, qvel) index in 2D, the ball joint's first qpos (quaternion w, x, y,
-    z) and qvel (angular velocity in the body frame) index in 3D, or None when held."""
+    z) and qvel (angular velocity in the body frame) index in 3D, or None when held.
+    ``pivot``: a hinged body's pivot (D,) in the scene frame (None without a hinge); ``axis``:
+    a 3D hinge's unit axis (then ``rotation`` is its angle's index)."""
     name: str
     wall: int
     mj_body: int
     origin: tuple
     translation: tuple
     rotation: tuple | None
+    pivot: tuple | None = None
+    axis: tuple | None = None
 
 
 def _v(v) -> str:
@@ -198,6 +202,11 @@ def _inertial_2d(body) -> str:
     return f'<inertial pos="0 0 0" mass="{mass!r}" diaginertia="{i!r} {i!r} {i!r}"/>'
 
 
+def mooring_length(m) -> float:
+    """A mooring line's unstretched length, m (default: anchor to fairlead at the start)."""
+    return float(m.length) if m.length is not None else float(np.linalg.norm(np.subtract(m.fairlead, m.anchor)))
+
+
 def _model_xml(scene) -> tuple[str, list, list, list]:
     """The MJCF of a scene's bodies and what they can touch (the domain's faces, the fixed
     solids, the coast as a height field), each body's degrees of freedom in joint order, the
@@ -240,7 +249,7 @@ def _model_xml(scene) -> tuple[str, list, list, list]:
     for b in conf.bodies:
         c = np.asarray(b.shape.params()["center"], float)
         lines.append(f'<body name="{b.name}" pos="{_v(_to_mj(c, dim))}">')
-        free = b.free if b.free is not None else (("x", "y", "rotation") if dim == 2 else ("x", "y", "z", "rotation"))
+        free = b.dofs(dim)
         axes = ("x", "y") if dim == 2 else ("x", "y", "z")
         mine = []
         for k, name in enumerate(axes):
@@ -248,7 +257,12 @@ def _model_xml(scene) -> tuple[str, list, list, list]:
                 a = _to_mj([1.0 if j == k else 0.0 for j in range(dim)], dim)
                 lines.append(f'<joint name="{b.name}.{name}" type="slide" axis="{_v(a)}"/>')
                 mine.append(("slide", k))
-        if "rotation" in free:
+        if b.hinge is not None:        # about the pivot (body frame = scene frame at the start)
+            at = _v(_to_mj(np.asarray(b.hinge.point, float) - c, dim))
+            axis = "0 -1 0" if dim == 2 else _v(b.hinge.axis)
+            lines.append(f'<joint name="{b.name}.rotation" type="hinge" axis="{axis}" pos="{at}"/>')
+            mine.append(("hinge", None))
+        elif "rotation" in free:
             if dim == 2:
                 lines.append(f'<joint name="{b.name}.rotation" type="hinge" axis="0 -1 0"/>')
                 mine.append(("hinge", None))
@@ -274,11 +288,26 @@ def _model_xml(scene) -> tuple[str, list, list, list]:
             lines.append(_inertial_cylinder(b))
             lines.append(f'<geom name="{b.name}" type="mesh" mesh="{b.name}.prism" density="0"/>')
             meshes.append(_prism_mesh(f"{b.name}.prism", shape.radius, shape.half_height))
+        for j, m in enumerate(b.moorings):
+            lines.append(f'<site name="{b.name}.mooring.{j}.fairlead" '
+                         f'pos="{_v(_to_mj(np.asarray(m.fairlead, float) - c, dim))}"/>')
         lines.append("</body>")
         dofs.append(mine)
+    tendons = []
+    for b in conf.bodies:
+        for j, m in enumerate(b.moorings):
+            name = f"{b.name}.mooring.{j}"
+            lines.append(f'<site name="{name}.anchor" pos="{_v(_to_mj(m.anchor, dim))}"/>')
+            # springlength "0 L": MJX's pull-only cable, slack below L
+            tendons.append(f'<spatial name="{name}" stiffness="{m.stiffness!r}" damping="{m.damping!r}" '
+                           f'springlength="0 {mooring_length(m)!r}"><site site="{name}.anchor"/>'
+                           f'<site site="{name}.fairlead"/></spatial>')
     if fields or meshes:
         lines.insert(2, "<asset>" + "".join(a for _, a, _ in fields) + "".join(meshes) + "</asset>")
-    lines += ["</worldbody>", "</mujoco>"]
+    lines += ["</worldbody>"]
+    if tendons:
+        lines += ["<tendon>", *tendons, "</tendon>"]
+    lines += ["</mujoco>"]
     return "\n".join(lines), dofs, untouched, [(n, d) for n, _, d in fields]
 
 
@@ -291,7 +320,8 @@ class RigidBodies:
         ``data0`` its MJX model and initial data.  layouts: one :class:`BodyLayout` per
         body, in the order of ``scene.config.bodies``.  untouched: the fixed solids the
         bodies have no contact with (mounds and crest profiles; the coast is not in the
-        engine either): the bodies meet them through the water only.
+        engine either): the bodies meet them through the water only.  moorings: (body
+        name, line index in its ``moorings``, MuJoCo tendon id) of every mooring line.
     """
 
     scene: object
@@ -300,6 +330,7 @@ class RigidBodies:
     data0: object
     layouts: tuple
     untouched: tuple = ()
+    moorings: tuple = ()
 
     @property
     def names(self) -> tuple:
@@ -322,7 +353,9 @@ class RigidBodies:
         evaluation); the engine's ``contact_force`` (R, D), N, on each body in the last step
         (contacts with the other bodies, the solids and the domain's faces, along its free
         translations), and the largest contact force so far, ``peak_contact_force`` (R,) N,
-        with the time of the step it came in, ``peak_contact_time`` (R,) s."""
+        with the time of the step it came in, ``peak_contact_time`` (R,) s; with mooring lines,
+        each line's ``mooring_tension`` (M,) N in the last step and its running peak
+        ``peak_mooring_tension`` (M,) with its time ``peak_mooring_time`` (M,) s."""
         qpos = np.asarray(self.model.qpos0, dtype).copy()
         qvel = np.zeros(self.model.nv, dtype)
         for lay, b in zip(self.layouts, self.scene.config.bodies):
@@ -333,14 +366,21 @@ class RigidBodies:
                 w = b.angular_velocity
                 if self.scene.dim == 2:
                     qvel[lay.rotation[1]] = float(w)
+                elif lay.axis is not None:                  # a 3D hinge: the spin about its axis
+                    qvel[lay.rotation[1]] = float(np.dot(w, lay.axis)) if isinstance(w, list) else 0.0
                 else:
                     qvel[lay.rotation[1]:lay.rotation[1] + 3] = w if isinstance(w, list) else [0.0, 0.0, 0.0]
         r = len(self.layouts)
-        return {"qpos": qpos, "qvel": qvel, "force": np.zeros((r, self.scene.dim), dtype),
-                "torque": np.zeros((r, self.torque_size), dtype),
-                "qacc_warmstart": np.zeros(self.model.nv, dtype),
-                "contact_force": np.zeros((r, self.scene.dim), dtype),
-                "peak_contact_force": np.zeros((r,), dtype), "peak_contact_time": np.zeros((r,), dtype)}
+        out = {"qpos": qpos, "qvel": qvel, "force": np.zeros((r, self.scene.dim), dtype),
+               "torque": np.zeros((r, self.torque_size), dtype),
+               "qacc_warmstart": np.zeros(self.model.nv, dtype),
+               "contact_force": np.zeros((r, self.scene.dim), dtype),
+               "peak_contact_force": np.zeros((r,), dtype), "peak_contact_time": np.zeros((r,), dtype)}
+        if self.moorings:
+            m = len(self.moorings)
+            out.update({"mooring_tension": np.zeros((m,), dtype), "peak_mooring_tension": np.zeros((m,), dtype),
+                        "peak_mooring_time": np.zeros((m,), dtype)})
+        return out
 
     def poses(self, bodies: dict) -> dict:
         """Each body's pose, name -> {``origin`` c (D,) m, ``rotation`` R (D, D) (columns: the
@@ -361,12 +401,22 @@ class RigidBodies:
                 omega = qvel[lay.rotation[1]][None] if lay.rotation else jnp.zeros((1,), dtype)
                 c, s = jnp.cos(angle), jnp.sin(angle)
                 rot = jnp.stack([jnp.stack([c, -s]), jnp.stack([s, c])])
+            elif lay.axis is not None:                  # a 3D hinge: its angle about a fixed axis
+                iq, iv = lay.rotation
+                a = jnp.asarray(lay.axis, dtype)
+                rot = axis_angle_matrix(a, qpos[iq])
+                omega = a * qvel[iv]
             elif lay.rotation:
                 iq, iv = lay.rotation
                 rot = quaternion_matrix(qpos[iq:iq + 4])
                 omega = rot @ qvel[iv:iv + 3]
             else:
                 rot, omega = jnp.eye(3, dtype=dtype), jnp.zeros((3,), dtype)
+            if lay.pivot is not None:                   # turning about the pivot, not the origin
+                pivot = jnp.asarray(lay.pivot, dtype)
+                arm = rot @ (jnp.asarray(lay.origin, dtype) - pivot)           # pivot -> origin
+                origin = pivot + arm
+                vel = (omega[0] * jnp.stack([-arm[1], arm[0]]) if dim == 2 else jnp.cross(omega, arm))
             out[lay.name] = {"origin": origin, "rotation": rot, "velocity": vel, "angular_velocity": omega}
             if dim == 2:   # the hinge's angle, continuous through full turns
                 out[lay.name]["angle"] = angle
@@ -396,23 +446,39 @@ class RigidBodies:
                 d.qfrc_constraint[jnp.asarray([iv for _, _, iv in lay.translation], int)].astype(dtype))
                 if lay.translation else jnp.zeros((dim,), dtype) for lay in self.layouts])
 
+        ids = jnp.asarray([t for _, _, t in self.moorings], int)
+
+        def tension_of(d):       # the lines' tension in the step just taken (at its start's pose)
+            if not self.moorings:
+                return jnp.zeros((0,), dtype)
+            from mujoco.mjx._src import passive
+            return -passive.cable(self.mjx_model, d)[0][ids].astype(dtype)
+
         n = substeps(self.scene)
         if n == 1:
             d = mjx.step(self.mjx_model, d)
             contact = contact_of(d)
             size = jnp.sqrt(jnp.sum(contact * contact, axis=1))
+            tension = peak_tension = tension_of(d)
         else:         # the water's force held over the substeps; the contact force their mean, its peak their largest
             def sub(c, _):
                 d = mjx.step(self.mjx_model, c)
                 f = contact_of(d)
-                return d, (f, jnp.sqrt(jnp.sum(f * f, axis=1)))
-            d, (forces, sizes) = jax.lax.scan(sub, d, None, length=n)
+                return d, (f, jnp.sqrt(jnp.sum(f * f, axis=1)), tension_of(d))
+            d, (forces, sizes, tensions) = jax.lax.scan(sub, d, None, length=n)
             contact, size = jnp.mean(forces, axis=0), jnp.max(sizes, axis=0)
+            tension, peak_tension = jnp.mean(tensions, axis=0), jnp.max(tensions, axis=0)
         higher = size > bodies["peak_contact_force"]
-        return {**bodies, "qpos": d.qpos.astype(dtype), "qvel": d.qvel.astype(dtype), "contact_force": contact,
-                "qacc_warmstart": d.qacc_warmstart.astype(dtype),
-                "peak_contact_force": jnp.where(higher, size, bodies["peak_contact_force"]),
-                "peak_contact_time": jnp.where(higher, jnp.asarray(time, dtype), bodies["peak_contact_time"])}
+        out = {**bodies, "qpos": d.qpos.astype(dtype), "qvel": d.qvel.astype(dtype), "contact_force": contact,
+               "qacc_warmstart": d.qacc_warmstart.astype(dtype),
+               "peak_contact_force": jnp.where(higher, size, bodies["peak_contact_force"]),
+               "peak_contact_time": jnp.where(higher, jnp.asarray(time, dtype), bodies["peak_contact_time"])}
+        if self.moorings:
+            taut = peak_tension > bodies["peak_mooring_tension"]
+            out.update({"mooring_tension": tension,
+                        "peak_mooring_tension": jnp.where(taut, peak_tension, bodies["peak_mooring_tension"]),
+                        "peak_mooring_time": jnp.where(taut, jnp.asarray(time, dtype), bodies["peak_mooring_time"])})
+        return out
 
     def reaction(self, params, aux, position, mass) -> dict:
         """The fluid's ``force`` (R, D), N, and ``torque`` (R, 1 | 3), N m, about each body's
@@ -442,7 +508,9 @@ class RigidBodies:
         ``body_rotation`` (R, D, D), ``body_angular_velocity`` (R, 1 | 3), and the fluid's
         ``body_force`` (R, D) and ``body_torque`` (R, 1 | 3) on them; the engine's
         ``body_contact_force`` (R, D) of the last step and the running peak
-        ``body_peak_contact_force`` (R,) with its time ``body_peak_contact_time`` (R,)."""
+        ``body_peak_contact_force`` (R,) with its time ``body_peak_contact_time`` (R,); with
+        mooring lines, ``mooring_tension`` (M,) and the running ``mooring_peak_tension`` (M,)
+        with its time ``mooring_peak_time`` (M,)."""
         poses = self.poses(bodies)
         stack = lambda k: jnp.stack([poses[n][k] for n in self.names])
         return {"body_origin": stack("origin"), "body_velocity": stack("velocity"),
@@ -450,7 +518,10 @@ class RigidBodies:
                 **({"body_angle": stack("angle")} if self.scene.dim == 2 else {}),
                 "body_force": bodies["force"], "body_torque": bodies["torque"],
                 "body_contact_force": bodies["contact_force"], "body_peak_contact_force": bodies["peak_contact_force"],
-                "body_peak_contact_time": bodies["peak_contact_time"]}
+                "body_peak_contact_time": bodies["peak_contact_time"],
+                **({"mooring_tension": bodies["mooring_tension"],
+                    "mooring_peak_tension": bodies["peak_mooring_tension"],
+                    "mooring_peak_time": bodies["peak_mooring_time"]} if self.moorings else {})}
 
     def momentum(self, bodies: dict):
         """Each body's linear momentum (R, D), kg m/s (per metre of depth in 2D)."""
@@ -467,6 +538,13 @@ def uncontacted(conf) -> list:
     """The fixed solids of a scene the engine has no contact for (its bodies meet them through
     the water only): mounds and crest profiles."""
     return [s.name for s in conf.solids if _solid_geom(s, conf.dim) is None]
+
+
+def axis_angle_matrix(a, angle):
+    """Rotation matrix (3, 3) by ``angle`` (rad) about the unit axis ``a`` (3,)."""
+    k = jnp.stack([jnp.stack([0.0 * a[0], -a[2], a[1]]), jnp.stack([a[2], 0.0 * a[0], -a[0]]),
+                   jnp.stack([-a[1], a[0], 0.0 * a[0]])])
+    return jnp.eye(3, dtype=a.dtype) + jnp.sin(angle) * k + (1.0 - jnp.cos(angle)) * (k @ k)
 
 
 def quaternion_matrix(q):
@@ -503,8 +581,17 @@ def rigid_bodies_for(scene) -> RigidBodies | None:
                 translation.append((ax, iq, iv))
             else:
                 rotation = (iq, iv)
+        pivot = axis = None
+        if b.hinge is not None:
+            pivot = tuple(float(v) for v in b.hinge.point)
+            if scene.dim == 3:
+                a = np.asarray(b.hinge.axis, float)
+                axis = tuple(float(v) for v in a / np.linalg.norm(a))
         layouts.append(BodyLayout(b.name, walls[b.name], int(mj_body),
-                                  tuple(float(c) for c in b.shape.params()["center"]), tuple(translation), rotation))
+                                  tuple(float(c) for c in b.shape.params()["center"]), tuple(translation), rotation,
+                                  pivot, axis))
+    moorings = tuple((b.name, j, int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, f"{b.name}.mooring.{j}")))
+                     for b in scene.config.bodies for j in range(len(b.moorings)))
     mjx_model = mjx.put_model(model)
     return RigidBodies(scene=scene, model=model, mjx_model=mjx_model, data0=mjx.make_data(mjx_model),
-                       layouts=tuple(layouts), untouched=tuple(untouched))
+                       layouts=tuple(layouts), untouched=tuple(untouched), moorings=moorings)

@@ -78,6 +78,25 @@ BodyShape = Annotated[Union[Box, Sphere, Cylinder], Field(discriminator="type")]
 BODY_DOFS = {2: ("x", "y", "rotation"), 3: ("x", "y", "z", "rotation")}
 
 
+class Hinge(Model):
+    """A hinge that holds a body to a fixed pivot: the body only turns about it (a flap gate,
+    a hinged breakwater flap).  In 2D about the out-of-plane axis; in 3D about ``axis``."""
+    point: Vec = Field(description="the pivot (D,), m, fixed in space")
+    axis: Optional[Vec] = Field(None, description="3D: the hinge's axis (3,), fixed in space")
+
+
+class Mooring(Model):
+    """A mooring line from a fixed ``anchor`` to a ``fairlead`` on the body: a spring that
+    pulls only (slack when shorter than its ``length``), integrated by the engine (a MuJoCo
+    cable tendon).  Tension = ``stiffness`` x stretch (+ ``damping`` x its rate when taut)."""
+    anchor: Vec = Field(description="the anchor (D,), m, fixed in space (the bed)")
+    fairlead: Vec = Field(description="where the line meets the body (D,), m, where the body starts")
+    stiffness: float = Field(gt=0, description="N/m of stretch (per metre of depth in 2D)")
+    length: Optional[float] = Field(None, gt=0, description="unstretched length, m (default: anchor to fairlead "
+                                                            "at the start, taut without tension)")
+    damping: float = Field(0.0, ge=0, description="N s/m of stretch rate while taut (per metre of depth in 2D)")
+
+
 class Body(Model):
     """A rigid body that the water moves, integrated by the rigid-body engine (MuJoCo MJX)
     with its contacts against the domain's faces and the other bodies.
@@ -95,6 +114,8 @@ class Body(Model):
     velocity: Optional[Vec] = Field(None, description="initial velocity (D,), m/s")
     angular_velocity: Union[float, Vec] = Field(0.0, description="initial angular velocity, rad/s")
     free: Optional[list[str]] = Field(None, description="free degrees of freedom (default all)")
+    hinge: Optional[Hinge] = Field(None, description="a pivot the body turns about (then it only turns)")
+    moorings: list[Mooring] = Field([], description="mooring lines to fixed anchors")
 
     @model_validator(mode="after")
     def _mass(self):
@@ -102,7 +123,15 @@ class Body(Model):
             raise ValueError("give exactly one of density and mass")
         if self.free is not None and len(set(self.free)) != len(self.free):
             raise ValueError("free: a degree of freedom is listed twice")
+        if self.hinge is not None and self.free is not None and list(self.free) != ["rotation"]:
+            raise ValueError("free: a hinged body only turns about its hinge: give free: [rotation] or leave it out")
         return self
+
+    def dofs(self, dim: int) -> tuple:
+        """The body's free degrees of freedom (``rotation`` alone with a hinge)."""
+        if self.hinge is not None:
+            return ("rotation",)
+        return tuple(self.free) if self.free is not None else BODY_DOFS[dim]
 
 
 class Window(Model):

@@ -8,7 +8,7 @@ import typing
 
 from pydantic import BaseModel
 
-from sphjax.config.case import Body, Coast, Domain, FluidBlock, InitialFlow, Material, Solid, Wavemaker
+from sphjax.config.case import Body, Coast, Domain, FluidBlock, Hinge, InitialFlow, Material, Mooring, Solid, Wavemaker
 from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Inundation,
                                    Protected, Settle,
                                    Shifting, WallFriction, Walls)
@@ -20,7 +20,8 @@ from sphjax.geometry.shapes import SOLID_SHAPES, Water
 #: (title, section key in a scene file, model), in the order of a scene file
 SECTIONS = (
     ("The physical case", [("domain", Domain), ("fluid[]", FluidBlock), ("fluid[].initial", InitialFlow),
-                           ("solids[]", Solid), ("bodies[]", Body), ("coast", Coast), ("material", Material), ("wavemaker", Wavemaker)]),
+                           ("solids[]", Solid), ("bodies[]", Body), ("bodies[].hinge", Hinge),
+                           ("bodies[].moorings[]", Mooring), ("coast", Coast), ("material", Material), ("wavemaker", Wavemaker)]),
     ("The numerics", [("particles", Particles), ("eos", EOSConfig), ("kernels", Kernels), ("density", DensityConfig),
                       ("neighbours", Neighbours), ("solver", Solver)]),
     ("The effects' sections", [("artificial_viscosity", ArtificialViscosity), ("density_diffusion", DensityDiffusion),

@@ -2,6 +2,7 @@
 frozen object, checked for consistency (lengths against ``dim``, effects against sections)."""
 from __future__ import annotations
 
+import math
 import re
 from typing import Literal, Optional
 
@@ -112,7 +113,29 @@ class SceneConfig(Model):
                 check_len(f"bodies.{i}.angular_velocity", b.angular_velocity, 3)
             if d == 3 and not isinstance(b.angular_velocity, list) and b.angular_velocity != 0.0:
                 raise ValueError(f"bodies.{i}.angular_velocity: a 3D body's angular velocity is a 3-vector, rad/s")
-            free = b.free if b.free is not None else BODY_DOFS[d]
+            free = b.dofs(d)
+            if b.hinge is not None:
+                check_len(f"bodies.{i}.hinge.point", b.hinge.point, d)
+                if d == 2 and b.hinge.axis is not None:
+                    raise ValueError(f"bodies.{i}.hinge.axis: a 2D hinge turns about the out-of-plane axis: "
+                                     "leave axis out")
+                if d == 3:
+                    if b.hinge.axis is None:
+                        raise ValueError(f"bodies.{i}.hinge.axis: a 3D hinge needs its axis (3,)")
+                    check_len(f"bodies.{i}.hinge.axis", b.hinge.axis, 3)
+                    if not any(b.hinge.axis):
+                        raise ValueError(f"bodies.{i}.hinge.axis: the axis is zero")
+                    w = b.angular_velocity if isinstance(b.angular_velocity, list) else [0.0, 0.0, 0.0]
+                    n = math.hypot(*b.hinge.axis)
+                    along = sum(wk * ak for wk, ak in zip(w, b.hinge.axis)) / n
+                    if math.dist(w, [along * ak / n for ak in b.hinge.axis]) > 1e-9 * max(1.0, math.hypot(*w)):
+                        raise ValueError(f"bodies.{i}.angular_velocity: a hinged body turns about its hinge's "
+                                         f"axis only: give a multiple of {b.hinge.axis}")
+            for j, m in enumerate(b.moorings):
+                check_len(f"bodies.{i}.moorings.{j}.anchor", m.anchor, d)
+                check_len(f"bodies.{i}.moorings.{j}.fairlead", m.fairlead, d)
+                if m.length is None and math.dist(m.anchor, m.fairlead) == 0.0:
+                    raise ValueError(f"bodies.{i}.moorings.{j}: the anchor is the fairlead: give its length")
             v = b.velocity or [0.0] * d
             held = [ax for ax, vk in zip(("x", "y", "z"), v) if vk != 0.0 and ax not in free]
             w = b.angular_velocity

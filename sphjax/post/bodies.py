@@ -27,8 +27,15 @@ def summary(scene, frames) -> str:
         peak = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
         if peak > 0:
             lines.append(f"     {'':<11} largest contact force {peak:.4g} N{per} at t = "
-                         f"{float(np.asarray(frames['body_peak_contact_time'])[-1, k]):.4g} s (every step; "
-                         "with the solids, the other bodies and the domain's faces)")
+                         f"{float(np.asarray(frames['body_peak_contact_time'])[-1, k]):.4g} s (every step; MuJoCo's soft "
+                         "contact with the solids, the other bodies and the domain's faces: docs/bodies.md)")
+    if "mooring_peak_tension" in frames:
+        peak = np.asarray(frames["mooring_peak_tension"], float)[-1]
+        when = np.asarray(frames["mooring_peak_time"], float)[-1]
+        lines_ = [f"{b.name}.{j}" for b in scene.config.bodies for j in range(len(b.moorings))]
+        lines.append(f"{'moorings':<16} largest tension (every step): " + "; ".join(
+            f"{n} {p:.4g} N{per} at t = {w:.4g} s" if p > 0 else f"{n} slack throughout"
+            for n, p, w in zip(lines_, peak, when)))
     from sphjax.bodies.engine import uncontacted
     apart = uncontacted(scene.config)
     if apart:

@@ -19,6 +19,19 @@ import numpy as np
 SIGNIFICANCE = 0.05
 
 
+def without(conf, structure: str):
+    """The scene config ``conf`` without its solid ``structure`` (the comparison's second
+    variant): the solid removed, and from the impulse record's parts (its loads are recorded
+    with it only)."""
+    from sphjax.config import parse_config
+    raw = conf.model_dump(mode="json")
+    raw["solids"] = [s for s in raw["solids"] if s["name"] != structure]
+    parts = (raw.get("impulse") or {}).get("parts")
+    if isinstance(parts, list):
+        raw["impulse"]["parts"] = [p for p in parts if p != structure]
+    return parse_config(raw)
+
+
 def member_measures(scene, result, shore: str) -> dict:
     """The measures of one finished run (host floats), keyed ``<part>:<measure>`` for the loads
     of each recorded part, plus ``run_up``, ``inundation_limit`` and the onshore maxima when the
@@ -43,6 +56,33 @@ def member_measures(scene, result, shore: str) -> dict:
             out["inundation_limit"] = float(np.nanmax(lim["inundation_limit"]))
         for k in ("max_depth", "max_speed", "max_flux"):
             out[f"onshore_{k}"] = lim[k]
+    out.update(body_measures(scene, result.frames))
+    return out
+
+
+#: a rigid body's measures in the comparison's table (keys ``body:<name>:<measure>``), in order
+#: (the time of its peak contact force is in comparison.nc, not in the table: a relative change
+#: of a time means nothing)
+BODY_MEASURES = ("peak_contact_force", "peak_fluid_force", "final_x", "travel")
+
+
+def body_measures(scene, frames) -> dict:
+    """Each rigid body's outcome (the bodies effect): the largest contact force over every
+    step (on the solids, the other bodies and the domain's faces) and its time, the largest
+    force of the water on it (frames), where it ended along x (landward +x: where it
+    stranded) and how far it went; {} for a scene without bodies."""
+    if "body_origin" not in frames:
+        return {}
+    x = np.asarray(frames["body_origin"], float)               # (T, R, D)
+    f = np.asarray(frames["body_force"], float)
+    out = {}
+    for k, body in enumerate(scene.config.bodies):
+        key = f"body:{body.name}:"
+        out[key + "peak_contact_force"] = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
+        out[key + "peak_contact_force_time"] = float(np.asarray(frames["body_peak_contact_time"])[-1, k])
+        out[key + "peak_fluid_force"] = float(np.linalg.norm(f[:, k], axis=1).max())
+        out[key + "final_x"] = float(x[-1, k, 0])
+        out[key + "travel"] = float(np.linalg.norm(x[-1, k] - x[0, k]))
     return out
 
 
@@ -57,6 +97,13 @@ def describe(key: str, dim: int) -> tuple[str, str]:
         what = {"depth": ("largest onshore depth", "m"), "speed": ("largest onshore flow speed", "m/s"),
                 "flux": ("largest onshore momentum flux h u^2", "m^3/s^2")}[key.rsplit("_", 1)[-1]]
         return what
+    if key.startswith("body:"):
+        _, name, m = key.split(":")
+        return {"peak_contact_force": (f"peak contact force of body {name} (solids, bodies, domain)", f"N{per}"),
+                "peak_contact_force_time": (f"time of the peak contact force of body {name}", "s"),
+                "peak_fluid_force": (f"peak force of the water on body {name}", f"N{per}"),
+                "final_x": (f"final position of body {name} along x", "m"),
+                "travel": (f"distance body {name} went", "m")}[m]
     part, m = key.split(":")
     words = {"dynamic_impulse": (f"dynamic impulse on {part}", f"N s{per}"),
              "peak_dynamic_force": (f"peak dynamic force on {part}", f"N{per}"),
@@ -97,6 +144,11 @@ def change(a: np.ndarray, b: np.ndarray) -> dict:
 
 #: measures that are positions: their change is a distance, not a ratio
 POSITIONS = ("inundation_limit",)
+
+
+def is_position(key: str) -> bool:
+    """Whether a measure is a position along x (its change: a distance landward or seaward)."""
+    return key in POSITIONS or (key.startswith("body:") and key.endswith(":final_x"))
 
 
 def _tail(c: dict, n_a: int, n_b: int) -> str:
@@ -144,7 +196,8 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
     order = ([f"{shore}:{m}" for m in HEADLINE if f"{shore}:{m}" in keys]
              + [k for k in ("run_up", "inundation_limit", "onshore_max_depth", "onshore_max_speed", "onshore_max_flux")
                 if k in keys]
-             + [k for k in keys if not k.startswith(f"{shore}:") and ":" in k and k.split(":")[1] in HEADLINE])
+             + [k for k in keys if not k.startswith(f"{shore}:") and ":" in k and k.split(":")[1] in HEADLINE]
+             + [k for m in BODY_MEASURES for k in keys if k.startswith("body:") and k.endswith(f":{m}")])
     rows = []
     n_a, n_b = len(members[a_lab]), len(members[b_lab])
     for k in order:
@@ -153,13 +206,13 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
         words, units = describe(k, dim)
         c = change(a, b)
         rows.append({"key": k, "words": words, "units": units, **c,
-                     "sentence": sentence(structure, words, c, n_a, n_b, position=k in POSITIONS)})
+                     "sentence": sentence(structure, words, c, n_a, n_b, position=is_position(k))})
     width = max(len(r["words"]) + len(r["units"]) for r in rows) + 4 if rows else 30
     lines = [f"{'measure [units]':<{width}}{'with':>22}{'without':>22}{'change':>18}{'p':>8}"]
     pm = lambda m, s: f"{m:.4g} ± {s:.2g}" if np.isfinite(s) else f"{m:.4g}"
     for r in rows:
         ch = f"{100 * r['change']:+.1f} %" + (f" ± {100 * r['se']:.2g}" if np.isfinite(r["se"]) else "")
-        if r["key"] in POSITIONS:
+        if is_position(r["key"]):
             ch = f"{100 * r['diff']:+.2g} cm" + (f" ± {100 * r['diff_se']:.2g}" if np.isfinite(r["diff_se"]) else "")
             r = {**r, "change": 0.0}
         lines.append(f"{r['words'] + ' [' + r['units'] + ']':<{width}}{pm(r['mean_a'], r['sd_a']):>22}"
@@ -174,7 +227,9 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
             f"{describe(k, dim)[1]}" for k in only if k.split(":")[1] in ("dynamic_impulse", "peak_dynamic_force",
                                                                          "peak_pressure")))
     lines.append("")
-    lines += [r["sentence"] for r in rows[:6]]
+    lines += [r["sentence"] for r in [r for r in rows if not r["key"].startswith("body:")][:6]]
+    lines += [r["sentence"] for r in rows if r["key"].startswith("body:")
+              and r["key"].rsplit(":", 1)[1] in ("peak_contact_force", "final_x")]
     return "\n".join(lines), rows
 
 

@@ -63,6 +63,14 @@ def _body_variables(scene, f) -> dict:
             "units": "rad s-1", "long_name": "rigid body angular velocity"})
         out["body_torque"] = xr.Variable(("time", "body", "dim"), tq, attrs={
             "units": "N m", "long_name": "torque of the fluid on the body about its origin"})
+    if "mooring_tension" in f:
+        units = "N m-1" if scene.dim == 2 else "N"
+        out["mooring_tension"] = xr.Variable(("time", "mooring"), f["mooring_tension"], attrs={
+            "units": units, "long_name": f"mooring line tension{per} in the frame's last step"})
+        out["mooring_peak_tension"] = xr.Variable(("time", "mooring"), f["mooring_peak_tension"], attrs={
+            "units": units, "long_name": f"largest mooring line tension so far{per}, over every step"})
+        out["mooring_peak_time"] = xr.Variable(("time", "mooring"), f["mooring_peak_time"], attrs={
+            "units": "s", "long_name": "start of the step of the largest tension so far"})
     return out
 
 
@@ -99,6 +107,10 @@ def to_dataset(result) -> xr.Dataset:
         data.update(_body_variables(s, f))
         coords_more["body"] = ("body", np.asarray([b.name for b in s.config.bodies], object),
                                {"long_name": "rigid body (the scene's bodies section)"})
+        lines = [f"{b.name}.{j}" for b in s.config.bodies for j in range(len(b.moorings))]
+        if lines:
+            coords_more["mooring"] = ("mooring", np.asarray(lines, object), {
+                "long_name": "mooring line: <body>.<index in its moorings>"})
     data["status"] = xr.Variable(("time",), f["status"].astype(np.int32), attrs=status_attrs())
     ds = xr.Dataset(data, coords={**coords_more,
         "time": ("time", f["time"].astype(float), dict(TIME_ATTRS)),

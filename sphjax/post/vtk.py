@@ -10,6 +10,11 @@ Layout of the export folder (default ``RUN_DIR/vtk``)::
   solids/<name>.vtu             the coast and each solid: triangles (3D), line segments (2D), the
                                 zero level set of the coast's grid in result.nc or of the solid's
                                 SDF (from config.yaml) sampled at half the particle spacing
+  bodies/<name>.pvd             a rigid body's surface over time (the bodies effect): its shape's
+                                surface where it starts (as for a solid), moved to each frame's
+                                pose (result.nc's body_position and body_angle or body_rotation)
+  bodies/<name>/frame_NNNNNN.vtu  that surface in frame NNNNNN, with the body's velocity at each
+                                surface point (v + omega x r) as ``velocity [m s-1]``
   domain.vtu                    the domain box's edges (lines)
   .sphjax-run                   the marker (kind "export"): --force replaces only such a folder
 
@@ -47,6 +52,7 @@ class VTKExport:
       times: simulated time of each exported frame, s (same order as ``frames``).
       fields: result.nc variable -> point-data array name (with units) in the frame files.
       solids: coast or solid name -> its surface file.
+      bodies: rigid body name -> its surface's time series (``.pvd``).
       domain: the domain box's file (None if neither result.nc nor config.yaml gives it).
       notes: messages for the user (a solid with no surface inside the domain, ...).
     """
@@ -59,6 +65,7 @@ class VTKExport:
     solids: dict
     domain: Path | None
     notes: tuple = ()
+    bodies: dict = dataclasses.field(default_factory=dict)
 
 
 def _marker_kind(folder: Path) -> str | None:
@@ -314,6 +321,79 @@ def _write_solids(folder: Path, ds, conf):
     return solids, domain, tuple(notes)
 
 
+def _body_rotations(ds, b: int, ks, dim: int) -> np.ndarray:
+    """(len(ks), D, D) rotation of body ``b`` in the frames ``ks`` (2D: from body_angle)."""
+    if dim == 2:
+        a = np.asarray(ds["body_angle"].isel(body=b).values, float)[ks]
+        c, s = np.cos(a), np.sin(a)
+        return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    return np.asarray(ds["body_rotation"].isel(body=b).transpose("time", "dim", "axis").values, float)[ks]
+
+
+def _body_extent(shape):
+    """(lower, upper) corners of a box that holds a body's shape where it starts."""
+    p = shape.params()
+    if shape.type == "box":
+        return np.asarray(shape.lower, float), np.asarray(shape.upper, float)
+    c = np.asarray(p["center"], float)
+    half = np.full(c.shape, float(p["radius"]))
+    if shape.type == "cylinder":
+        half[-1] = float(p["half_height"])
+    return c - half, c + half
+
+
+def _write_bodies(folder: Path, ds, conf, ks, spacing: float):
+    """``bodies/<name>.pvd`` and its frame files for each rigid body of the run: the surface
+    of its shape where it starts, moved rigidly to each frame's pose; returns (name -> pvd
+    file relative to ``folder``, notes)."""
+    import meshio
+    if not conf.bodies:
+        return {}, ()
+    if "body_position" not in ds:
+        return {}, ("result.nc has no body_position: the bodies' surfaces are not written",)
+    dim = ds.sizes["dim"]
+    times = np.asarray(ds["time"].values, float)
+    names = [str(n) for n in ds["body"].values]
+    (folder / "bodies").mkdir()
+    out, notes, taken = {}, [], set()
+    for body in conf.bodies:
+        if body.name not in names:
+            notes.append(f"body {body.name}: not in result.nc; not written")
+            continue
+        b = names.index(body.name)
+        lo, hi = _body_extent(body.shape)
+        mesh = surface_mesh(*_sample_solid(body.shape, lo, hi, 0.5 * spacing))
+        if mesh is None:
+            notes.append(f"body {body.name}: no surface on its sampled grid; not written")
+            continue
+        centre = np.asarray(body.shape.params()["center"], float)
+        rest = (mesh.points[:, [0, 2]] if dim == 2 else mesh.points) - centre   # about the origin
+        normals = mesh.point_data.get("normal [1]")
+        origin = np.asarray(ds["body_position"].isel(body=b).values, float)[ks]
+        velocity = np.asarray(ds["body_velocity"].isel(body=b).values, float)[ks]
+        omega = np.asarray(ds["body_angular_velocity"].isel(body=b).values, float)[ks]
+        rot = _body_rotations(ds, b, ks, dim)
+        stem = _safe_name(body.name, taken)
+        (folder / "bodies" / stem).mkdir()
+        entries = []
+        for j, k in enumerate(ks):
+            r = rest @ rot[j].T
+            if dim == 2:
+                u = velocity[j] + omega[j] * np.stack([-r[:, 1], r[:, 0]], -1)
+            else:
+                u = velocity[j] + np.cross(omega[j], r)
+            data = {"velocity [m s-1]": _to_3d(u, dim)}
+            if normals is not None:
+                data["normal [1]"] = normals @ rot[j].T
+            rel = f"bodies/{stem}/frame_{k:06d}.vtu"
+            meshio.write(folder / rel, meshio.Mesh(_to_3d(origin[j] + r, dim), mesh.cells, point_data=data),
+                         file_format="vtu")
+            entries.append((times[k], f"{stem}/frame_{k:06d}.vtu"))
+        out[body.name] = f"bodies/{stem}.pvd"
+        _write_pvd(folder / out[body.name], entries)
+    return out, tuple(notes)
+
+
 # ------------------------------------------------------------------ the export
 def export_vtk(run_dir, out=None, force: bool = False, every: int = 1, fields=None) -> VTKExport:
     """Write a run folder's particles and solids as VTK files (see the module docstring).
@@ -363,10 +443,13 @@ def export_vtk(run_dir, out=None, force: bool = False, every: int = 1, fields=No
         with Staging(out, kind=KIND) as stage:
             frames = _write_frames(stage.path, ds, path, names, ks)
             solids, domain, notes = _write_solids(stage.path, ds, conf)
+            spacing = float(ds.attrs.get("spacing", conf.particles.spacing))
+            bodies, body_notes = _write_bodies(stage.path, ds, conf, ks, spacing)
             folder = stage.commit()
         field_names = {name: _array_name(ds[name]) for name in names}
     return VTKExport(folder=folder, pvd=folder / "particles.pvd",
                      frames={k: folder / rel for k, rel in frames.items()},
                      times=tuple(float(times[k]) for k in ks), fields=field_names,
                      solids={name: folder / rel for name, rel in solids.items()},
-                     domain=None if domain is None else folder / domain, notes=notes)
+                     domain=None if domain is None else folder / domain, notes=notes + body_notes,
+                     bodies={name: folder / rel for name, rel in bodies.items()})
