@@ -55,6 +55,8 @@ def float_dict(**kw):
                   "density": 500.0, "hinge": {"point": [0.3, 0.25], "axis": [0.0, 0.0, 1.0]}}]}, "bodies.0.hinge.axis"),
     ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
                   "density": 500.0, "hinge": {"point": [0.3]}}]}, "bodies.0.hinge.point"),
+    ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05},
+                  "density": 500.0, "hinge": {"point": [0.3, 0.25]}, "velocity": [0.1, 0.0]}]}, "bodies.0.velocity"),
     ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05}, "density": 500.0,
                   "moorings": [{"anchor": [0.3, 0.15], "fairlead": [0.3, 0.15], "stiffness": 10.0}]}]},
      "bodies.0.moorings.0"),
@@ -406,11 +408,11 @@ def test_compare_reports_a_body_outcome_with_its_spread():
     m = compare.body_measures(scene, frames(1.25, 1700.0))
     assert m == pytest.approx({"body:container:peak_contact_force": 1700.0, "body:container:peak_contact_force_time": 0.5,
                                "body:container:peak_fluid_force": 5.0, "body:container:final_x": 1.25,
-                               "body:container:travel": 0.51})
+                               "body:container:displacement": 0.51})
     members = {"with_seawall": [compare.body_measures(scene, frames(x, c)) for x, c in ((1.25, 1700.0), (1.26, 1500.0))],
                "without_seawall": [compare.body_measures(scene, frames(x, c)) for x, c in ((1.9, 3500.0), (1.95, 3300.0))]}
     text, rows = compare.report("seawall", ("with_seawall", "without_seawall"), members, 2, "beach")
-    assert [r["key"].split(":")[2] for r in rows] == ["peak_contact_force", "peak_fluid_force", "final_x", "travel"]
+    assert [r["key"].rsplit(":", 1)[1] for r in rows] == ["peak_contact_force", "peak_fluid_force", "final_x", "displacement"]
     assert "the seawall cuts the peak contact force of body container (solids, bodies, domain) by 52.9 %" in text
     assert "the seawall moves the final position of body container along x 67 cm" in text and "seaward" in text
     assert compare.body_measures(sphjax.build_scene(sphjax.load_config("dam_break_2d")), {"time": [0.0]}) == {}

@@ -24,10 +24,8 @@ FIELDS = ("position", "velocity", "density", "pressure")
 
 def _scene_file(tmp_path) -> Path:
     """A 2D dam break of ~400 particles that reaches the shore, with the shore-impulse record:
-    40 frames of ~50 steps, a checkpoint at every frame (one frame per compiled chunk).  With
-    the program cached a frame takes ~10 ms: at 20 frames a clean-clone run of 5dda53b finished
-    the last 15 before the signal came (exit 0), so the run is long enough to be interrupted."""
-    raw = dam_break_dict(spacing=0.004, t_end=0.4, frame=0.01,
+    20 frames of ~50 steps, a checkpoint at every frame (one frame per compiled chunk)."""
+    raw = dam_break_dict(spacing=0.004, t_end=0.2, frame=0.01,
                          effects=["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni",
                                   "walls", "impulse"], impulse={"shore": "domain.upper.0"})
     raw["name"] = "resume_check"
@@ -51,8 +49,12 @@ def _done(folder: Path) -> int:
 
 def _interrupted_run(scene: Path, out: Path, sig, after_frames: int):
     """Start a run, send ``sig`` once it has checkpointed ``after_frames`` frames; (returncode, stderr)."""
+    # as a run started in a terminal: a shell without job control starts background commands
+    # (a CI script's `... &`) with SIGINT ignored, which their children inherit, and Python then
+    # never raises KeyboardInterrupt (a clean-clone run started that way failed the SIGINT case)
     proc = subprocess.Popen(_command("run", str(scene), "--out", str(out), "--no-progress"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 600
     while _done(out) < after_frames:
         assert proc.poll() is None, proc.communicate()
@@ -121,7 +123,7 @@ def test_an_interrupted_run_exits_130_keeps_its_frames_and_resumes_bitwise(refer
     assert "Traceback" not in err
     with xr.open_dataset(out / "result.nc") as ds:          # the frames so far, readable
         kept = ds.sizes["time"]
-    assert 6 <= kept < 41
+    assert 6 <= kept < 21
     if sig == signal.SIGTERM:
         r = subprocess.run(_command("run", str(scene), "--resume", str(out), "--set", "solver.dt_factor=0.2"),
                            capture_output=True, text=True, timeout=300)

@@ -376,10 +376,13 @@ class RigidBodies:
                "qacc_warmstart": np.zeros(self.model.nv, dtype),
                "contact_force": np.zeros((r, self.scene.dim), dtype),
                "peak_contact_force": np.zeros((r,), dtype), "peak_contact_time": np.zeros((r,), dtype)}
-        if self.moorings:
-            m = len(self.moorings)
-            out.update({"mooring_tension": np.zeros((m,), dtype), "peak_mooring_tension": np.zeros((m,), dtype),
-                        "peak_mooring_time": np.zeros((m,), dtype)})
+        if self.moorings:      # the pretension at the start: k x stretch (the lines at rest)
+            lines = {b.name: b.moorings for b in self.scene.config.bodies}
+            start = np.array([lines[name][j].stiffness * max(0.0, float(np.linalg.norm(
+                np.subtract(lines[name][j].fairlead, lines[name][j].anchor))) - mooring_length(lines[name][j]))
+                for name, j, _ in self.moorings], dtype)
+            out.update({"mooring_tension": start, "peak_mooring_tension": start.copy(),
+                        "peak_mooring_time": np.zeros((len(start),), dtype)})
         return out
 
     def poses(self, bodies: dict) -> dict:

@@ -88,7 +88,10 @@ class Hinge(Model):
 class Mooring(Model):
     """A mooring line from a fixed ``anchor`` to a ``fairlead`` on the body: a spring that
     pulls only (slack when shorter than its ``length``), integrated by the engine (a MuJoCo
-    cable tendon).  Tension = ``stiffness`` x stretch (+ ``damping`` x its rate when taut)."""
+    cable tendon).  Tension S = ``stiffness`` x stretch when taut; with ``damping`` c, MJX's
+    smooth cable law S (1 + g phi(D / (g S))), D = c x the stretch rate, phi(z) = z / sqrt(1 + z^2),
+    g = 2 while the line lengthens and 1 while it shortens: about S + D for |D| << S, at most
+    3 S, and never below zero."""
     anchor: Vec = Field(description="the anchor (D,), m, fixed in space (the bed)")
     fairlead: Vec = Field(description="where the line meets the body (D,), m, where the body starts")
     stiffness: float = Field(gt=0, description="N/m of stretch (per metre of depth in 2D)")

@@ -141,6 +141,9 @@ class SceneConfig(Model):
             w = b.angular_velocity
             if "rotation" not in free and (any(w) if isinstance(w, list) else w != 0.0):
                 held.append("rotation")
+            if held and b.hinge is not None:
+                raise ValueError(f"bodies.{i}.velocity: a hinged body only turns about its hinge: give it an "
+                                 "angular_velocity, not a velocity")
             if held:
                 raise ValueError(f"bodies.{i}: it starts moving along {', '.join(held)}, which free does not list "
                                  f"(a held degree of freedom stays at rest)")

@@ -63,14 +63,14 @@ def member_measures(scene, result, shore: str) -> dict:
 #: a rigid body's measures in the comparison's table (keys ``body:<name>:<measure>``), in order
 #: (the time of its peak contact force is in comparison.nc, not in the table: a relative change
 #: of a time means nothing)
-BODY_MEASURES = ("peak_contact_force", "peak_fluid_force", "final_x", "travel")
+BODY_MEASURES = ("peak_contact_force", "peak_fluid_force", "final_x", "displacement")
 
 
 def body_measures(scene, frames) -> dict:
     """Each rigid body's outcome (the bodies effect): the largest contact force over every
     step (on the solids, the other bodies and the domain's faces) and its time, the largest
     force of the water on it (frames), where it ended along x (landward +x: where it
-    stranded) and how far it went; {} for a scene without bodies."""
+    stranded) and its net displacement (first frame to last); {} for a scene without bodies."""
     if "body_origin" not in frames:
         return {}
     x = np.asarray(frames["body_origin"], float)               # (T, R, D)
@@ -78,11 +78,12 @@ def body_measures(scene, frames) -> dict:
     out = {}
     for k, body in enumerate(scene.config.bodies):
         key = f"body:{body.name}:"
-        out[key + "peak_contact_force"] = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
-        out[key + "peak_contact_force_time"] = float(np.asarray(frames["body_peak_contact_time"])[-1, k])
+        if body.hinge is None:          # a hinged body's contact force is not recorded (a torque)
+            out[key + "peak_contact_force"] = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
+            out[key + "peak_contact_force_time"] = float(np.asarray(frames["body_peak_contact_time"])[-1, k])
         out[key + "peak_fluid_force"] = float(np.linalg.norm(f[:, k], axis=1).max())
         out[key + "final_x"] = float(x[-1, k, 0])
-        out[key + "travel"] = float(np.linalg.norm(x[-1, k] - x[0, k]))
+        out[key + "displacement"] = float(np.linalg.norm(x[-1, k] - x[0, k]))
     return out
 
 
@@ -98,12 +99,12 @@ def describe(key: str, dim: int) -> tuple[str, str]:
                 "flux": ("largest onshore momentum flux h u^2", "m^3/s^2")}[key.rsplit("_", 1)[-1]]
         return what
     if key.startswith("body:"):
-        _, name, m = key.split(":")
+        name, m = key[len("body:"):].rsplit(":", 1)
         return {"peak_contact_force": (f"peak contact force of body {name} (solids, bodies, domain)", f"N{per}"),
                 "peak_contact_force_time": (f"time of the peak contact force of body {name}", "s"),
                 "peak_fluid_force": (f"peak force of the water on body {name}", f"N{per}"),
                 "final_x": (f"final position of body {name} along x", "m"),
-                "travel": (f"distance body {name} went", "m")}[m]
+                "displacement": (f"net displacement of body {name}", "m")}[m]
     part, m = key.split(":")
     words = {"dynamic_impulse": (f"dynamic impulse on {part}", f"N s{per}"),
              "peak_dynamic_force": (f"peak dynamic force on {part}", f"N{per}"),
@@ -196,7 +197,8 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
     order = ([f"{shore}:{m}" for m in HEADLINE if f"{shore}:{m}" in keys]
              + [k for k in ("run_up", "inundation_limit", "onshore_max_depth", "onshore_max_speed", "onshore_max_flux")
                 if k in keys]
-             + [k for k in keys if not k.startswith(f"{shore}:") and ":" in k and k.split(":")[1] in HEADLINE]
+             + [k for k in keys if not k.startswith(f"{shore}:") and not k.startswith("body:") and ":" in k
+                and k.split(":")[1] in HEADLINE]
              + [k for m in BODY_MEASURES for k in keys if k.startswith("body:") and k.endswith(f":{m}")])
     rows = []
     n_a, n_b = len(members[a_lab]), len(members[b_lab])

@@ -66,7 +66,8 @@ def _body_variables(scene, f) -> dict:
     if "mooring_tension" in f:
         units = "N m-1" if scene.dim == 2 else "N"
         out["mooring_tension"] = xr.Variable(("time", "mooring"), f["mooring_tension"], attrs={
-            "units": units, "long_name": f"mooring line tension{per} in the frame's last step"})
+            "units": units, "long_name": f"mooring line tension{per} in the frame's last step (the mean of "
+            "its engine substeps)"})
         out["mooring_peak_tension"] = xr.Variable(("time", "mooring"), f["mooring_peak_tension"], attrs={
             "units": units, "long_name": f"largest mooring line tension so far{per}, over every step"})
         out["mooring_peak_time"] = xr.Variable(("time", "mooring"), f["mooring_peak_time"], attrs={
