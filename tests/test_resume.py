@@ -51,10 +51,12 @@ def _interrupted_run(scene: Path, out: Path, sig, after_frames: int):
     """Start a run, send ``sig`` once it has checkpointed ``after_frames`` frames; (returncode, stderr)."""
     # as a run started in a terminal: a shell without job control starts background commands
     # (a CI script's `... &`) with SIGINT ignored, which their children inherit, and Python then
-    # never raises KeyboardInterrupt (a clean-clone run started that way failed the SIGINT case)
-    proc = subprocess.Popen(_command("run", str(scene), "--out", str(out), "--no-progress"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # never raises KeyboardInterrupt (a clean-clone run started that way failed the SIGINT case);
+    # so the run's Python puts Ctrl-C's handler back first (a preexec_fn would fork the
+    # multithreaded test process, which JAX warns may deadlock)
+    cmd = _command("run", str(scene), "--out", str(out), "--no-progress")
+    cmd[2] = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); " + cmd[2]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 600
     while _done(out) < after_frames:
         assert proc.poll() is None, proc.communicate()
