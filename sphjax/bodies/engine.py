@@ -377,10 +377,9 @@ class RigidBodies:
                "contact_force": np.zeros((r, self.scene.dim), dtype),
                "peak_contact_force": np.zeros((r,), dtype), "peak_contact_time": np.zeros((r,), dtype)}
         if self.moorings:      # the pretension at the start: k x stretch (the lines at rest)
-            lines = {b.name: b.moorings for b in self.scene.config.bodies}
-            start = np.array([lines[name][j].stiffness * max(0.0, float(np.linalg.norm(
-                np.subtract(lines[name][j].fairlead, lines[name][j].anchor))) - mooring_length(lines[name][j]))
-                for name, j, _ in self.moorings], dtype)
+            start = np.array([b.moorings[j].stiffness * max(0.0, float(np.linalg.norm(np.subtract(
+                b.moorings[j].fairlead, b.moorings[j].anchor))) - mooring_length(b.moorings[j]))
+                for b in self.scene.config.bodies for j in range(len(b.moorings))], dtype)
             out.update({"mooring_tension": start, "peak_mooring_tension": start.copy(),
                         "peak_mooring_time": np.zeros((len(start),), dtype)})
         return out
