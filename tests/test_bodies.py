@@ -12,7 +12,11 @@ import sphjax
 from sphjax.bodies import rigid_bodies_for
 from sphjax.bodies.engine import _mjx
 from sphjax.config import ConfigError
+from sphjax.params import initial_params
 from sphjax.simulate import build
+
+#: one worker runs the module, so that its module-scoped runs are made once
+pytestmark = pytest.mark.xdist_group(__name__)
 
 
 def float_dict(**kw):
@@ -66,6 +70,10 @@ def float_dict(**kw):
     ({"bodies": [{"name": "b", "shape": {"type": "sphere", "center": [0.3, 0.2], "radius": 0.05}, "density": 500.0,
                   "moorings": [{"anchor": [0.3, 0.0], "fairlead": [0.3, 0.15], "stiffness": -1.0}]}]},
      "stiffness"),
+    ({"bodies": [{"name": "b", "shape": {"type": "mesh", "file": "hull.stl", "center": [0.3, 0.2]}, "density": 500.0}]},
+     "bodies.0.shape"),
+    ({"bodies": [{"name": "b", "shape": {"type": "mesh", "file": "hull.stl", "center": [0.3, 0.2], "scale": -1.0},
+                  "density": 500.0}]}, "scale"),
 ])
 def test_bad_bodies_config_names_the_key(change, key):
     raw = float_dict()
@@ -262,7 +270,7 @@ def _flap(dim):
         return float_dict(dtype="float64", bodies=[
             {"name": "flap", "shape": {"type": "box", "lower": [0.28, 0.15], "upper": [0.32, 0.25]}, "density": 500.0,
              "hinge": {"point": [0.3, 0.25]}, "angular_velocity": 0.3},
-            _hung("taut", 0.05), _hung("slack", 0.42, length=0.05)])
+            _hung("taut", 0.05), _hung("slack", 0.42, length=0.05), *_dropped()])
     return {"name": "flap3d", "dim": 3, "dtype": "float64", "domain": {"lower": [0.0, 0.0, 0.0], "upper": [0.6, 0.6, 0.4]},
             "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]},
                        "lattice": "cubic", "initial": {"type": "hydrostatic"}}],
@@ -273,10 +281,19 @@ def _flap(dim):
             "gravity": [0.0, 0.0, -9.81], "solver": {"t_end": 0.1, "frame_interval": 0.1}}
 
 
+def _dropped():
+    """Two boxes 0.1 m x 0.04 m sent down at 1 m/s 6 cm above the floor (free to heave only):
+    one with MuJoCo's default contact, one five times stiffer."""
+    return [{"name": name, "shape": {"type": "box", "lower": [x0, 0.06], "upper": [x0 + 0.1, 0.1]},
+             "density": 500.0, "velocity": [0.0, -1.0], "free": ["y"], **extra}
+            for name, x0, extra in (("soft", 0.1, {}), ("hard", 0.4, {"contact": {"time_constant": 0.004}}))]
+
+
 @pytest.fixture(scope="module")
 def engine_2d():
-    """The engine alone on the 2D flap and hung boxes, 6,000 steps (one compile for both tests)."""
-    return _engine_run(_flap(2), 6000, "flap", "taut", "slack")
+    """The engine alone on the 2D flap, the hung boxes and the dropped boxes, 6,000 steps (one
+    compile for their tests)."""
+    return _engine_run(_flap(2), 6000, "flap", "taut", "slack", "soft", "hard")
 
 
 def test_a_mooring_line_is_a_pull_only_spring(engine_2d):
@@ -353,10 +370,25 @@ def test_a_body_rests_on_the_coast_height_field():
     assert float(jnp.linalg.norm(pose["velocity"])) < 1e-3
 
 
-def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block():
-    """The engine alone in 3D: a spinning box (ball joint, quaternion pose) dropped on the floor
-    and a cylinder (a prism in the engine) dropped on a fixed block come to rest on them.  The
-    scene's 1.05 ms step is taken in 5 engine substeps (at 1 ms steps they kept bouncing)."""
+@pytest.fixture(scope="module")
+def meshes(tmp_path_factory):
+    """STL files of a box 0.1 x 0.06 x 0.06 m and a 16-sided cone (radius 0.04 m, height 0.08 m,
+    its base at z = 0) made by trimesh."""
+    import trimesh
+    folder = tmp_path_factory.mktemp("meshes")
+    trimesh.creation.box(extents=[0.1, 0.06, 0.06]).export(folder / "box.stl")
+    trimesh.creation.cone(radius=0.04, height=0.08, sections=16).export(folder / "cone.stl")
+    return {"box": str(folder / "box.stl"), "cone": str(folder / "cone.stl")}
+
+
+def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
+    """The engine alone in 3D: a spinning box (ball joint, quaternion pose) dropped on the floor,
+    a cylinder (a prism in the engine) dropped on a fixed block and a cone read from an STL
+    file (a mesh body: its convex hull in the engine) dropped on its base come to rest on them,
+    the cone's centre of volume at a quarter of its height.  The scene's 1.05 ms step is taken
+    in 5 engine substeps (at 1 ms steps they kept bouncing)."""
+    import trimesh
+
     from sphjax.bodies.engine import substeps
     raw = {"name": "rest3d", "dim": 3, "domain": {"lower": [0.0, 0.0, 0.0], "upper": [1.0, 1.0, 0.6]},
            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]},
@@ -365,13 +397,17 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block():
            "bodies": [{"name": "crate", "shape": {"type": "box", "lower": [0.3, 0.3, 0.2], "upper": [0.4, 0.36, 0.24]},
                        "density": 400.0, "angular_velocity": [0.0, 1.0, 0.0]},
                       {"name": "log", "shape": {"type": "cylinder", "center": [0.75, 0.75, 0.4], "radius": 0.05,
-                                                "half_height": 0.03}, "density": 600.0}],
+                                                "half_height": 0.03}, "density": 600.0},
+                      {"name": "cone", "shape": {"type": "mesh", "file": meshes["cone"], "center": [0.75, 0.2, 0.3]},
+                       "density": 600.0}],
            "particles": {"spacing": 0.05}, "effects": ["gravity", "pressure", "walls", "bodies"],
            "gravity": [0.0, 0.0, -9.81], "solver": {"t_end": 0.1, "frame_interval": 0.1}}
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     assert substeps(scene) == 5
     bodies = rigid_bodies_for(scene)
-    np.testing.assert_allclose(bodies.masses(), [400.0 * 0.1 * 0.06 * 0.04, 600.0 * np.pi * 0.05 ** 2 * 0.06])
+    cone = trimesh.load(meshes["cone"])
+    np.testing.assert_allclose(bodies.masses(), [400.0 * 0.1 * 0.06 * 0.04, 600.0 * np.pi * 0.05 ** 2 * 0.06,
+                                                 600.0 * cone.volume])
     state = jax.tree.map(jnp.asarray, bodies.init_state(np.float32))
 
     @jax.jit
@@ -385,7 +421,121 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block():
     half = [0.05, 0.03, 0.02][k]
     assert abs(float(crate["origin"][2]) - half) < 1e-3         # lying on the floor on one face
     assert abs(float(log["origin"][2]) - (0.2 + 0.03)) < 1e-3   # standing on the block
+    assert abs(float(poses["cone"]["origin"][2]) - 0.02) < 1e-3   # on its base: h / 4
+    assert float(np.asarray(poses["cone"]["rotation"])[2, 2]) > 0.999
     assert float(jnp.linalg.norm(crate["velocity"])) < 1e-2 and float(jnp.linalg.norm(log["velocity"])) < 1e-2
+
+
+def test_a_body_s_contact_time_constant_sets_how_hard_it_lands(engine_2d):
+    """The engine alone: two boxes dropped at 1.3 m/s on the floor, one with MuJoCo's default
+    contact (time constant 0.02 s) and one five times stiffer (0.004 s): the critically damped
+    contact's peak force is its damper's at first touch and the weight, about
+    m (2 v / (0.95 tc) + g) (within 3 %: measured 2.1 % and 0.3 %), about five times higher for
+    the stiffer one; both come to rest on the floor.
+    The soft box's peak is its own although the other lands in the same steps: with one Newton
+    iteration of MJX's solver (before ``engine_step``'s unrolled ones) it came out 2.2x too high.
+    A time constant under 2 engine steps is refused naming its key."""
+    bodies, scene, state, (poses, _, _) = engine_2d
+    k = [lay.name for lay in bodies.layouts].index("soft")
+    m = float(bodies.masses()[k])
+    v = np.abs(poses["soft"]["velocity"][:, 1]).max()                       # at first touch
+    peaks = np.asarray(state["peak_contact_force"])[k:k + 2]
+    for peak, tc in zip(peaks, (0.02, 0.004)):
+        assert peak == pytest.approx(m * (2 * v / (0.95 * tc) + 9.81), rel=0.03)
+    assert 4.5 < peaks[1] / peaks[0] < 5.0
+    for name in ("soft", "hard"):
+        assert abs(poses[name]["origin"][-1, 1] - 0.02) < 2e-4 and abs(poses[name]["velocity"][-1, 1]) < 1e-2
+    too_short = float_dict(bodies=[{**_dropped()[1], "contact": {"time_constant": 1e-4}}])
+    with pytest.raises(ConfigError, match="bodies.0.contact.time_constant"):
+        rigid_bodies_for(sphjax.build_scene(sphjax.parse_config(too_short)))
+
+
+def _held_pair(box_stl, dx):
+    """A 3D tank of still water 0.2 m deep holding two boxes 0.1 x 0.06 x 0.06 m held fast
+    (``free: []``) 2 cm under the surface: one given as a box, one read from an STL file (their
+    faces between lattice rows)."""
+    return {"name": "held3d", "dim": 3, "domain": {"lower": [0.0, 0.0, 0.0], "upper": [0.6, 0.26, 0.26]},
+            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.6, 0.26, 0.2]},
+                       "lattice": "cubic", "initial": {"type": "hydrostatic"}}],
+            "bodies": [{"name": "crate", "shape": {"type": "box", "lower": [0.1, 0.1, 0.06], "upper": [0.2, 0.16, 0.12]},
+                        "density": 400.0, "free": []},
+                       {"name": "hull", "shape": {"type": "mesh", "file": box_stl, "center": [0.45, 0.13, 0.09]},
+                        "density": 400.0, "free": []}],
+            "particles": {"spacing": dx}, "kernels": {"default": "wendland_c2"},
+            "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.fourtakas", "walls", "bodies"],
+            "artificial_viscosity": {"alpha": 0.05}, "density_diffusion": {"delta": 0.1},
+            "gravity": [0.0, 0.0, -9.81], "solver": {"t_end": 0.25, "frame_interval": 0.05}}
+
+
+def test_a_mesh_body_is_the_shape_it_was_read_from(meshes, tmp_path):
+    """A box read from an STL file is the box: its wall distance, carried by a turned pose, is
+    the box's to round-off where a face is nearest and within 0.25 dx at its edges and corners
+    (the grid's trilinear interpolation, measured 0.21 dx); its normal there within 0.3 of
+    the box's (measured: dot product >= 0.78 at 0-1 dx, 1.0 over faces); its engine mass and
+    principal inertia are the box's.  A missing file, an open mesh and a mesh scaled to a
+    grid of too many nodes are refused naming the file."""
+    from sphjax.bodies.engine import axis_angle_matrix
+    from sphjax.effects.walls.geometry import wall_geometry
+    dx = 0.01
+    raw = _held_pair(meshes["box"], dx)
+    raw["fluid"][0]["region"]["upper"] = [0.1, 0.1, 0.05]       # the fill is not what is checked
+    scene = sphjax.build_scene(sphjax.parse_config(raw))
+    assert scene.config.bodies[1].shape.sdf_spacing == dx       # defaults to the particle spacing
+    bodies = rigid_bodies_for(scene)
+    np.testing.assert_allclose(bodies.masses(), [400.0 * 0.1 * 0.06 * 0.06] * 2, rtol=1e-6)  # STL: float32
+    inertia = [np.sort(bodies.model.body_inertia[lay.mj_body]) for lay in bodies.layouts]
+    np.testing.assert_allclose(inertia[1], inertia[0], rtol=1e-6)
+    # both posed at the same place, turned 0.7 rad about an oblique axis
+    axis = np.array([0.3, 0.5, 0.81]) / np.linalg.norm([0.3, 0.5, 0.81])
+    rot = axis_angle_matrix(jnp.asarray(axis), 0.7)
+    c = jnp.asarray([0.3, 0.13, 0.15])
+    zero = jnp.zeros(3)
+    pose = {"origin": c, "rotation": rot, "velocity": zero, "angular_velocity": zero}
+    params = initial_params(scene).replace(moving={"crate": pose, "hull": pose})
+    half = np.array([0.05, 0.03, 0.03])
+    local = np.random.default_rng(0).uniform(-1.0, 1.0, (4000, 3)) * (half + 3 * dx)
+    x = np.asarray(c) + local @ np.asarray(rot).T
+    d, n = jax.jit(lambda x: wall_geometry(scene, params, x))(jnp.asarray(x, jnp.float32))
+    names = [w.name for w in scene.walls]
+    d, n = np.asarray(d), np.asarray(n)
+    db, dm = d[:, names.index("crate")], d[:, names.index("hull")]
+    nb, nm = n[:, names.index("crate")], n[:, names.index("hull")]
+    outside = (db > 0) & (db < 3 * dx)
+    face = outside & (np.sum(np.abs(local) > half - 1.5 * dx, axis=1) == 1)
+    assert face.sum() > 100 and np.abs(dm - db)[face].max() < 1e-3 * dx
+    assert np.sum(nm[face] * nb[face], axis=1).min() > 0.999
+    assert np.abs(dm - db)[outside].max() < 0.25 * dx
+    assert np.sum(nm * nb, axis=1)[outside].min() > 0.7
+    # its file must exist and be a closed mesh of a sensible size: each refused naming the file
+    import trimesh
+    box = trimesh.load(meshes["box"])
+    trimesh.Trimesh(box.vertices, box.faces[:-2]).export(tmp_path / "open.stl")
+    for file, scale, match in ((tmp_path / "missing.stl", 1.0, "bodies.1.shape.file: mesh file .* does not exist"),
+                               (tmp_path / "open.stl", 1.0, "open.stl.*not watertight .*repair: true"),
+                               (meshes["box"], 1000.0, "box.stl.*SDF grid .* nodes")):
+        bad = {**raw, "bodies": [raw["bodies"][0], {**raw["bodies"][1], "shape": {
+            **raw["bodies"][1]["shape"], "file": str(file), "scale": scale}}]}
+        with pytest.raises(ConfigError, match=match):
+            sphjax.build_scene(sphjax.parse_config(bad))
+
+
+def test_a_held_body_in_3d_feels_the_water_the_same_as_its_mesh(meshes):
+    """Coupled in 3D (dx = 2 cm): two boxes held fast under still water, one a box and one the
+    same box read from a mesh, feel the same lift from the water: within 2 % on average over
+    the frames after the first and 5 % in each (measured 0.9 % and 0.1-3.1 %), about their buoyancy
+    rho g V (within 10 %: each box is 3 dx thick, and the tank's start-up oscillation is not
+    settled in 0.25 s); across the tank (y) no force, along it (x) the oscillation's, below
+    3 % of the lift (measured 1.8 %)."""
+    scene = sphjax.build_scene(sphjax.parse_config(_held_pair(meshes["box"], 0.02)))
+    res = sphjax.run(scene)
+    f = np.asarray(res.frames["body_force"])[1:]                 # (frames, body, 3)
+    buoyancy = 1000.0 * 9.81 * 0.1 * 0.06 * 0.06
+    lift = f[..., 2]
+    print("lift", lift.tolist(), "buoyancy", buoyancy)
+    assert np.abs(lift[:, 1] / lift[:, 0] - 1.0).max() < 0.05
+    assert abs(lift[:, 1].mean() / lift[:, 0].mean() - 1.0) < 0.02
+    assert np.abs(lift.mean(axis=0) / buoyancy - 1.0).max() < 0.10
+    assert np.abs(f[..., 0]).max() < 0.03 * buoyancy and np.abs(f[..., 1]).max() < 1e-3 * buoyancy
 
 
 def test_compare_reports_a_body_outcome_with_its_spread():

@@ -282,11 +282,22 @@ def test_finite_difference_smoothing_in_a_study(tmp_path):
         design.load_study(_study(tmp_path, smoothing={"gradient": "pathwise", "batch": 1}))
 
 
-def test_normalised_optimiser_steps_scale_with_each_bound_range(tmp_path):
+def test_normalised_optimiser_steps_scale_with_each_bound_range(tmp_path, monkeypatch):
     """optimizer.normalise: Adam runs in u = (v - lower) / range, so its first step moves
     every variable by learning_rate x that variable's own bound range, against the sign
-    of its gradient (plain Adam moves each by learning_rate, in its own units)."""
+    of its gradient (plain Adam moves each by learning_rate, in its own units).  The step
+    does not depend on which gradient, so the rollout is a smooth synthetic loss (the real
+    pathwise study runs in test_optimize_cli_writes_design_nc_best_config_and_resumes)."""
     lr = 0.02
+
+    def fake_loss_fn(scene, *args, **kwargs):
+        def f(params):
+            h = params.solids["breakwater"]["crest_height"]
+            c = jnp.sum(params.solids["breakwater"]["center"])
+            return 10.0 + 100.0 * (h - 0.03) ** 2 + 5.0 * c + 20.0 * c ** 2, jnp.zeros((), jnp.int32)
+        return f
+
+    monkeypatch.setattr(design.study, "loss_fn", fake_loss_fn)
     path = _study(tmp_path, optimizer={"name": "adam", "learning_rate": lr, "normalise": True},
                   constraints={"method": "projection", "budget": 1.0}, iterations=1)
     design.run_study(design.load_study(path), tmp_path / "run", progress=False, log=lambda *a: None)

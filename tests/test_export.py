@@ -22,6 +22,9 @@ from sphjax.config import parse_config, read_yaml
 from sphjax.geometry.grid import grid_sdf
 from sphjax.geometry.shapes import shape_sdf
 
+#: one worker runs the module, so that its module-scoped runs are made once
+pytestmark = pytest.mark.xdist_group(__name__)
+
 
 def _write(tmp: Path, raw: dict) -> Path:
     path = tmp / "scene.yaml"

@@ -89,7 +89,11 @@ def test_rebuild_reorders_storage_only_when_asked():
 
 
 def test_gradient_through_rollout_with_rebuilds_is_finite():
-    raw = dam_break_dict(spacing=0.008, t_end=0.01, frame=0.005)
+    """Reverse mode through a rollout whose neighbour list is rebuilt on the way (the
+    lighter effects and wall layout of tests/test_rollout_memory.py: the rebuilds come from
+    the motion, not from the viscosity or the density diffusion)."""
+    raw = dam_break_dict(spacing=0.008, t_end=0.01, frame=0.005, effects=["gravity", "pressure", "walls"])
+    raw["walls"] = {"body_axis": True}
     raw["fluid"][0]["initial"]["velocity"] = [1.5, 0.0]
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     sim = build(scene)

@@ -1,13 +1,18 @@
 """Reverse-mode memory of the rollout grows with frames, not with steps (jax.checkpoint)."""
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
+import pytest
 
 import sphjax
 from sphjax.simulate import build
 
 from conftest import dam_break_dict
+
+#: one worker runs both tests, so that the programs they share are compiled once
+pytestmark = pytest.mark.xdist_group(__name__)
 
 
 # the pressure and the walls alone: the memory per frame and per step, in carries, is that
@@ -16,7 +21,10 @@ from conftest import dam_break_dict
 EFFECTS = ["gravity", "pressure", "walls"]
 
 
-def _grad_memory(frames, steps, checkpoint, value=False):
+@functools.lru_cache(maxsize=None)
+def _compiled(frames, steps, checkpoint):
+    """The compiled reverse-mode gradient of a rollout of ``frames`` x ``steps``, its params
+    and the carry's size in bytes (each program compiled once for the module's tests)."""
     raw = dam_break_dict(effects=EFFECTS)
     raw["solver"]["checkpoint"] = checkpoint
     raw["walls"] = {"body_axis": True}       # the layout of the design studies' gradients (compiles faster)
@@ -31,6 +39,11 @@ def _grad_memory(frames, steps, checkpoint, value=False):
 
     compiled = jax.jit(jax.grad(loss)).lower(params).compile()
     carry = sum(a.nbytes for a in jax.tree_util.tree_leaves((state, nbrs)))
+    return compiled, params, carry
+
+
+def _grad_memory(frames, steps, checkpoint, value=False):
+    compiled, params, carry = _compiled(frames, steps, checkpoint)
     if value:
         return compiled(params)
     return compiled.memory_analysis().temp_size_in_bytes, carry

@@ -17,8 +17,10 @@ Why MJX: it is MuJoCo's own JAX port (pure, jittable, vmappable functions of a m
 state), with plane, box, sphere, capsule, convex-mesh and height-field contacts (cylinders
 are written as prisms: MJX has no cylinder-box contact); Brax's generalized pipeline runs
 on it.  One body costs ~20 microseconds a step on this project's 2-core CPU
-(docs/bodies.md).  Its constraint solver runs one Newton iteration (``iterations 1``): more
-iterations run in a ``while_loop``, which reverse mode cannot differentiate.
+(docs/bodies.md).  Its constraint solver takes NEWTON_ITERATIONS Newton iterations, unrolled
+(:func:`engine_step`): MJX's own ``iterations > 1`` runs them in a ``while_loop``, which reverse
+mode cannot differentiate, and one alone let simultaneous contacts of different bodies disturb
+each other's forces.
 """
 from __future__ import annotations
 
@@ -43,8 +45,12 @@ def substeps(scene) -> int:
     return max(1, int(np.ceil(scene.dt / ENGINE_DT_MAX - 1e-9)))
 
 
-#: Newton iterations and line-search steps of MJX's constraint solver (see the module docstring)
+#: Newton iterations and line-search steps of MJX's constraint solver (see the module docstring):
+#: MJX runs one per call (``iterations 1``), :func:`engine_step` calls it NEWTON_ITERATIONS
+#: times (measured: with one, a box landing beside a box that lands harder, or one with a
+#: stiffer contact, got a peak contact force 39 % or 2.2x too high; tests/test_bodies.py)
 SOLVER_ITERATIONS = 1
+NEWTON_ITERATIONS = 3
 LINE_SEARCH_ITERATIONS = 4
 #: the coast's height field takes every HFIELD_EVERY-th column of its SDF grid: MJX collides
 #: a body with a patch of the field as wide as the body, prism by prism, every step
@@ -189,6 +195,30 @@ def _inertial_cylinder(body) -> str:
     return f'<inertial pos="0 0 0" mass="{mass!r}" diaginertia="{ixx!r} {ixx!r} {izz!r}"/>'
 
 
+#: most vertices of a mesh body's convex hull in the engine (MJX's convex-mesh contacts cost
+#: grows with them)
+MESH_HULL_VERTICES = 64
+
+
+def _body_mesh(name: str, mesh, origin) -> str:
+    """The MJCF asset of a mesh body's triangles about its origin (MuJoCo collides their
+    convex hull, of at most MESH_HULL_VERTICES vertices)."""
+    verts = np.asarray(mesh.vertices, float) - np.asarray(origin, float)
+    return (f'<mesh name="{name}" vertex="{_v(verts.reshape(-1))}" '
+            f'face="{" ".join(str(int(i)) for i in np.asarray(mesh.faces).reshape(-1))}" '
+            f'maxhullvert="{MESH_HULL_VERTICES}"/>')
+
+
+def _inertial_mesh(body) -> str:
+    """A mesh body's mass and inertia tensor about its centre of volume (its origin), from
+    the closed mesh itself (trimesh), not from the engine's convex hull."""
+    mesh = body.shape.mesh()
+    mass = body.mass if body.mass is not None else body.density * float(mesh.volume)
+    i = np.asarray(mesh.moment_inertia, float) * (mass / float(mesh.mass))
+    full = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+    return f'<inertial pos="0 0 0" mass="{mass!r}" fullinertia="{_v(full)}"/>'
+
+
 def _inertial_2d(body) -> str:
     """A 2D body's mass and inertia (1 m deep; the in-plane rotation is about MuJoCo's y)."""
     shape = body.shape
@@ -275,6 +305,10 @@ def _model_xml(scene) -> tuple[str, list, list, list]:
         else:
             weight = f'density="{b.density!r}"' if b.density is not None else f'mass="{b.mass!r}"'
         shape = b.shape
+        soft = ""
+        if b.contact is not None:      # its own contact softness, used against everything of priority 0
+            soft = f' solref="{b.contact.time_constant!r} {b.contact.damping_ratio!r}" priority="1"'
+            weight += soft
         if shape.type == "box":
             # in 2D the box's depth only matters to its contacts (its mass and inertia are
             # given per metre): as deep as it is wide, so that MJX's height-field collision
@@ -284,9 +318,13 @@ def _model_xml(scene) -> tuple[str, list, list, list]:
             lines.append(f'<geom name="{b.name}" type="box" size="{size}" {weight}/>')
         elif shape.type == "sphere":   # a disc in 2D: a sphere has its contacts in the plane
             lines.append(f'<geom name="{b.name}" type="sphere" size="{shape.radius!r}" {weight}/>')
+        elif shape.type == "mesh":     # its convex hull in the engine, its mass and inertia the mesh's own
+            lines.append(_inertial_mesh(b))
+            lines.append(f'<geom name="{b.name}" type="mesh" mesh="{b.name}.mesh" density="0"{soft}/>')
+            meshes.append(_body_mesh(f"{b.name}.mesh", shape.mesh(), c))
         else:                          # cylinder (3D), its axis the last coordinate like the SDF's: a prism
             lines.append(_inertial_cylinder(b))
-            lines.append(f'<geom name="{b.name}" type="mesh" mesh="{b.name}.prism" density="0"/>')
+            lines.append(f'<geom name="{b.name}" type="mesh" mesh="{b.name}.prism" density="0"{soft}/>')
             meshes.append(_prism_mesh(f"{b.name}.prism", shape.radius, shape.half_height))
         for j, m in enumerate(b.moorings):
             lines.append(f'<site name="{b.name}.mooring.{j}.fairlead" '
@@ -429,6 +467,8 @@ class RigidBodies:
         """The bodies one dt on, the step from ``time`` (s): MJX's step under gravity,
         contacts and the stored fluid ``force`` and ``torque`` (applied at each body's centre
         of mass); the contact forces of the step and their running peaks."""
+        if self.model.nv == 0:       # every body held (free: []): nothing moves (MJX cannot step no DoFs)
+            return bodies
         dim = self.scene.dim
         dtype = bodies["qpos"].dtype
         f, t = bodies["force"], bodies["torque"]
@@ -458,13 +498,13 @@ class RigidBodies:
 
         n = substeps(self.scene)
         if n == 1:
-            d = mjx.step(self.mjx_model, d)
+            d = engine_step(self.mjx_model, d)
             contact = contact_of(d)
             size = jnp.sqrt(jnp.sum(contact * contact, axis=1))
             tension = peak_tension = tension_of(d)
         else:         # the water's force held over the substeps; the contact force their mean, its peak their largest
             def sub(c, _):
-                d = mjx.step(self.mjx_model, c)
+                d = engine_step(self.mjx_model, c)
                 f = contact_of(d)
                 return d, (f, jnp.sqrt(jnp.sum(f * f, axis=1)), tension_of(d))
             d, (forces, sizes, tensions) = jax.lax.scan(sub, d, None, length=n)
@@ -536,6 +576,18 @@ class RigidBodies:
         return np.asarray([self.model.body_mass[lay.mj_body] for lay in self.layouts])
 
 
+def engine_step(m, d):
+    """One engine step: ``mjx.step`` with NEWTON_ITERATIONS of the constraint solver, unrolled
+    (MJX's own ``iterations > 1`` runs them in a ``while_loop``, which reverse mode cannot
+    differentiate): ``mjx.forward`` takes the first (``iterations 1``), each further
+    ``mjx.solve`` one more from the last one's accelerations, then ``mjx.euler`` integrates."""
+    _, mjx = _mjx()
+    d = mjx.forward(m, d)
+    for _ in range(NEWTON_ITERATIONS - 1):
+        d = mjx.solve(m, d.replace(qacc_warmstart=d.qacc))
+    return mjx.euler(m, d)
+
+
 def uncontacted(conf) -> list:
     """The fixed solids of a scene the engine has no contact for (its bodies meet them through
     the water only): mounds and crest profiles."""
@@ -563,6 +615,12 @@ def rigid_bodies_for(scene) -> RigidBodies | None:
     """The engine's model of a scene's bodies, or None when the scene lists none."""
     if "bodies" not in scene.effects or not scene.config.bodies:
         return None
+    step = scene.dt / substeps(scene)
+    for i, b in enumerate(scene.config.bodies):
+        if b.contact is not None and b.contact.time_constant < 2.0 * step:
+            from sphjax.errors import ConfigError
+            raise ConfigError(f"bodies.{i}.contact.time_constant = {b.contact.time_constant:g} s is shorter than "
+                              f"2 engine steps ({2.0 * step:.3g} s; MuJoCo would stiffen it silently): give at least that")
     mujoco, mjx = _mjx()
     xml, dofs, untouched, fields = _model_xml(scene)
     model = mujoco.MjModel.from_xml_string(xml)

@@ -8,7 +8,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import Field, model_validator
 
 from sphjax.config.base import Model, Vec
-from sphjax.geometry.shapes import (Box, Capsule, CrestProfile, Cylinder, Halfspace, Mound, RoundedBox, Sphere,
+from sphjax.geometry.shapes import (Box, Capsule, CrestProfile, Cylinder, Halfspace, Mesh, Mound, RoundedBox, Sphere,
                                     Water)
 
 SolidShape = Annotated[Union[Box, RoundedBox, Sphere, Halfspace, Capsule, Cylinder, Mound, CrestProfile],
@@ -17,7 +17,8 @@ FluidRegion = Annotated[Union[Box, RoundedBox, Sphere, Halfspace, Capsule, Cylin
                         Field(discriminator="type")]
 
 #: the ``type`` tags of the shape unions, left out of error paths
-SHAPE_TAGS = {"box", "rounded_box", "sphere", "halfspace", "capsule", "cylinder", "mound", "crest_profile", "water"}
+SHAPE_TAGS = {"box", "rounded_box", "sphere", "halfspace", "capsule", "cylinder", "mound", "crest_profile", "water",
+              "mesh"}
 
 
 class Domain(Model):
@@ -71,7 +72,7 @@ class Solid(Model):
     shape: SolidShape = Field(description="its shape")
 
 
-BodyShape = Annotated[Union[Box, Sphere, Cylinder], Field(discriminator="type")]
+BodyShape = Annotated[Union[Box, Sphere, Cylinder, Mesh], Field(discriminator="type")]
 
 #: the degrees of freedom a body may be given, by dimension (``rotation``: about the out-of-plane
 #: axis in 2D, every rotation in 3D)
@@ -100,12 +101,25 @@ class Mooring(Model):
     damping: float = Field(0.0, ge=0, description="N s/m of stretch rate while taut (per metre of depth in 2D)")
 
 
+class Contact(Model):
+    """How hard a body's contacts are (MuJoCo's soft contact, its ``solref``): a contact pushes
+    back like a spring and damper that close a penetration over about ``time_constant`` s, at
+    ``damping_ratio`` (1: critical, no bounce; below 1 the body bounces).  Against a fixed
+    solid, a face of the domain or the coast the body's values are used; between two bodies
+    MuJoCo averages theirs.  For a body of mass m against a rigid wall this is a stiffness of
+    about m / (0.95 tc^2 dr^2) N/m (MuJoCo's default impedance), so a debris stiffness k (ASCE 7
+    Chapter 6) gives tc = sqrt(m / (0.95 k)) / dr; the engine needs tc >= 2 of its steps."""
+    time_constant: float = Field(0.02, gt=0, description="s (MuJoCo's default 0.02)")
+    damping_ratio: float = Field(1.0, gt=0, description="1 = critically damped")
+
+
 class Body(Model):
     """A rigid body that the water moves, integrated by the rigid-body engine (MuJoCo MJX)
     with its contacts against the domain's faces and the other bodies.
 
     Its ``shape`` is given where it starts (a box by its corners, a sphere by its centre;
-    a cylinder in 3D); the shape's centre is the body's origin.  Give its ``density``
+    a cylinder in 3D; a closed triangle mesh in 3D, placed by its centre of volume); the
+    shape's centre is the body's origin.  Give its ``density``
     (kg/m^3; in 2D the body is 1 m deep, so a 2D mass is per metre of depth) or its ``mass``
     (kg), its initial ``velocity`` (m/s) and ``angular_velocity`` (rad/s: a number in 2D,
     counter-clockwise; a 3-vector in 3D), and which degrees of freedom are ``free``
@@ -119,6 +133,8 @@ class Body(Model):
     free: Optional[list[str]] = Field(None, description="free degrees of freedom (default all)")
     hinge: Optional[Hinge] = Field(None, description="a pivot the body turns about (then it only turns)")
     moorings: list[Mooring] = Field([], description="mooring lines to fixed anchors")
+    contact: Optional[Contact] = Field(None, description="how hard its contacts are (default MuJoCo's: "
+                                                         "time_constant 0.02 s, damping_ratio 1)")
 
     @model_validator(mode="after")
     def _mass(self):

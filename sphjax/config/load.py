@@ -23,8 +23,12 @@ def format_error(err: ValidationError, source: str) -> str:
             lines.append(f"  {path}: unknown key")
         else:
             msg = e["msg"].removeprefix("Value error, ")
-            lines.append(f"  {path or '<top level>'}: {msg} (got {e.get('input')!r})"
-                         if e["type"] != "missing" else f"  {path}: required key is missing")
+            if e["type"] == "missing":
+                lines.append(f"  {path}: required key is missing")
+            elif not path:        # a whole-scene check: its message names the key; the input is the whole file
+                lines.append(f"  {msg}")
+            else:
+                lines.append(f"  {path}: {msg} (got {e.get('input')!r})")
     return "\n".join(lines)
 
 
@@ -164,4 +168,9 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> SceneCo
         for key in ("mesh", "raster", "profile"):
             if isinstance(coast.get(key), str):
                 coast[key] = resolve_data_path(coast[key], path.parent)
+    bodies = raw.get("bodies")
+    for body in bodies if isinstance(bodies, list) else []:
+        shape = body.get("shape") if isinstance(body, dict) else None
+        if isinstance(shape, dict) and shape.get("type") == "mesh" and isinstance(shape.get("file"), str):
+            shape["file"] = resolve_data_path(shape["file"], path.parent)
     return parse_config(raw, source=str(path))

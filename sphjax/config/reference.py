@@ -8,20 +8,21 @@ import typing
 
 from pydantic import BaseModel
 
-from sphjax.config.case import Body, Coast, Domain, FluidBlock, Hinge, InitialFlow, Material, Mooring, Solid, Wavemaker
+from sphjax.config.case import (Body, Coast, Contact, Domain, FluidBlock, Hinge, InitialFlow, Material, Mooring, Solid,
+                               Wavemaker)
 from sphjax.config.effects import (EFFECT_NAMES, ArtificialViscosity, Damping, DensityDiffusion, Impulse, Inundation,
                                    Protected, Settle,
                                    Shifting, WallFriction, Walls)
 from sphjax.config.numerics import DensityConfig, EOSConfig, Kernels, Neighbours, Particles, Solver
 from sphjax.config.output import Output
 from sphjax.config.scene import SceneConfig
-from sphjax.geometry.shapes import SOLID_SHAPES, Water
+from sphjax.geometry.shapes import SOLID_SHAPES, Mesh, Water
 
 #: (title, section key in a scene file, model), in the order of a scene file
 SECTIONS = (
     ("The physical case", [("domain", Domain), ("fluid[]", FluidBlock), ("fluid[].initial", InitialFlow),
                            ("solids[]", Solid), ("bodies[]", Body), ("bodies[].hinge", Hinge),
-                           ("bodies[].moorings[]", Mooring), ("coast", Coast), ("material", Material), ("wavemaker", Wavemaker)]),
+                           ("bodies[].moorings[]", Mooring), ("bodies[].contact", Contact), ("coast", Coast), ("material", Material), ("wavemaker", Wavemaker)]),
     ("The numerics", [("particles", Particles), ("eos", EOSConfig), ("kernels", Kernels), ("density", DensityConfig),
                       ("neighbours", Neighbours), ("solver", Solver)]),
     ("The effects' sections", [("artificial_viscosity", ArtificialViscosity), ("density_diffusion", DensityDiffusion),
@@ -77,12 +78,14 @@ def _table(key: str, model) -> list[str]:
 
 
 def _shapes() -> list[str]:
-    lines = ["### Shapes (`solids[].shape`, `fluid[].region`)", "",
+    lines = ["### Shapes (`solids[].shape`, `fluid[].region`, `bodies[].shape`)", "",
              "Every shape has a `type`; its numbers are the differentiable parameters of the solid "
-             "(`Params.solids[name]`).  Regions of fluid may also be `water`.", ""]
-    for cls in SOLID_SHAPES + (Water,):
+             "(`Params.solids[name]`).  Regions of fluid may also be `water`; a body is a `box`, a `sphere`, "
+             "a 3D `cylinder` or a 3D `mesh`.", ""]
+    for cls in SOLID_SHAPES + (Water, Mesh):
         fields = ", ".join(f"`{n}`" for n in cls.model_fields if n != "type")
-        lines.append(f"- **`{cls.model_fields['type'].annotation.__args__[0]}`** ({fields}): {_doc(cls)}")
+        where = " (`bodies[].shape` only)" if cls is Mesh else ""
+        lines.append(f"- **`{cls.model_fields['type'].annotation.__args__[0]}`**{where} ({fields}): {_doc(cls)}")
     return lines + [""]
 
 

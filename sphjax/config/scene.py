@@ -3,6 +3,7 @@ frozen object, checked for consistency (lengths against ``dim``, effects against
 from __future__ import annotations
 
 import math
+import os
 import re
 from typing import Literal, Optional
 
@@ -49,6 +50,23 @@ class SceneConfig(Model):
     neighbours: Neighbours = Neighbours()
     solver: Solver
     output: Output = Output()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _mesh_spacing(cls, raw):
+        """A mesh body's SDF grid spacing defaults to the particle spacing (written into the
+        resolved config, so that a run's outputs say what it was)."""
+        if not isinstance(raw, dict) or not isinstance(raw.get("bodies"), list):
+            return raw
+        spacing = raw.get("particles", {}).get("spacing") if isinstance(raw.get("particles"), dict) else None
+        bodies = []
+        for b in raw["bodies"]:
+            shape = b.get("shape") if isinstance(b, dict) else None
+            if (isinstance(shape, dict) and shape.get("type") == "mesh" and shape.get("sdf_spacing") is None
+                    and isinstance(spacing, (int, float)) and spacing > 0):
+                b = {**b, "shape": {**shape, "sdf_spacing": float(spacing)}}
+            bodies.append(b)
+        return {**raw, "bodies": bodies}
 
     @field_validator("effects")
     @classmethod
@@ -150,8 +168,11 @@ class SceneConfig(Model):
             if b.name.startswith("domain.") or b.name in ("wavemaker", "other"):
                 raise ValueError(f"bodies.{i}.name: {b.name!r} is a name the walls or the impulse record use "
                                  "(domain.*, wavemaker, other)")
-            if d == 2 and b.shape.type == "cylinder":
-                raise ValueError(f"bodies.{i}.shape: a cylinder is a 3D body (in 2D use a box or a sphere, a disc)")
+            if d == 2 and b.shape.type in ("cylinder", "mesh"):
+                raise ValueError(f"bodies.{i}.shape: a {b.shape.type} is a 3D body (in 2D use a box or a sphere, "
+                                 "a disc)")
+            if b.shape.type == "mesh" and not os.path.isfile(b.shape.file):
+                raise ValueError(f"bodies.{i}.shape.file: mesh file {b.shape.file!r} does not exist")
             bad = [f for f in (b.free or []) if f not in BODY_DOFS[d]]
             if bad:
                 raise ValueError(f"bodies.{i}.free: {bad[0]!r} is not a degree of freedom in {d}D; "

@@ -10,7 +10,9 @@ design's config) asks its definition here, through :func:`shape_of`.
 """
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+import functools
+import os
+from typing import ClassVar, Literal, Optional, Union
 
 import jax.numpy as jnp
 import numpy as np
@@ -373,12 +375,94 @@ class Grid:
         return grid_sdf(x, p["origin"], p["spacing"], p["values"])
 
 
+class Mesh(Shape):
+    """A closed triangle mesh (STL, OBJ, PLY, GLB, OFF, read by trimesh), the shape of a 3D
+    rigid body: ``file`` scaled by ``scale`` (model units -> m: a number, or one factor per
+    axis) and placed with its centre of volume at ``center`` (the body's origin).  Its signed
+    distance is sampled once on a grid of ``sdf_spacing`` (default: the particle spacing)
+    reaching 4 grid spacings beyond the mesh, kept on disk like a coast's, and interpolated
+    trilinearly; the rigid-body engine collides the mesh's convex hull."""
+    type: Literal["mesh"]
+    file: str
+    center: Vec
+    scale: Union[float, list[float]] = 1.0
+    repair: bool = False
+    sdf_spacing: Optional[float] = Field(None, gt=0)
+
+    parameters: ClassVar = ("center", "origin", "spacing", "values")
+
+    @field_validator("scale")
+    @classmethod
+    def _positive_scale(cls, v):
+        factors = v if isinstance(v, list) else [v]
+        if len(factors) not in (1, 3) or any(f <= 0 for f in factors):
+            raise ValueError("give a positive number, or three positive factors (x, y, z)")
+        return v
+
+    def vectors(self):
+        return {"center": self.center}
+
+    def mesh(self):
+        """The watertight ``trimesh.Trimesh`` in metres, placed (read once per process)."""
+        return _placed_mesh(*self._key()[:5])
+
+    def _key(self):
+        path = os.path.abspath(self.file)
+        try:
+            stamp = os.stat(path).st_mtime_ns
+        except OSError:
+            stamp = 0
+        scale = tuple(np.broadcast_to(np.asarray(self.scale, float), (3,)).tolist())
+        return path, scale, tuple(float(c) for c in self.center), self.repair, stamp, self.sdf_spacing
+
+    def params(self):
+        if self.sdf_spacing is None:
+            raise ValueError("a mesh shape's sdf_spacing is set from particles.spacing when the scene is read")
+        grid = _mesh_grid(*self._key())
+        return {"center": np.asarray(self.center, float), "origin": grid.origin, "spacing": grid.spacing,
+                "values": grid.values}
+
+    def bounds(self, lower, upper):
+        lo, hi = self.mesh().bounds
+        return np.asarray(lo, float), np.asarray(hi, float)
+
+    @staticmethod
+    def sdf(x, p):
+        return grid_sdf(x, p["origin"], p["spacing"], p["values"])
+
+
+@functools.lru_cache(maxsize=32)
+def _placed_mesh(path, scale, center, repair, stamp):
+    from sphjax.geometry.mesh import load_mesh
+    mesh = load_mesh(path, scale=np.asarray(scale), repair=repair, to_origin=False)
+    mesh.apply_translation(np.asarray(center, float) - mesh.center_mass)
+    return mesh
+
+
+#: most nodes of a mesh body's SDF grid (trimesh's exact distance takes ~3 us a node)
+MESH_GRID_NODES = 10_000_000
+
+
+@functools.lru_cache(maxsize=32)
+def _mesh_grid(path, scale, center, repair, stamp, spacing):
+    from sphjax.geometry.mesh import GeometryError, mesh_grid_sdf
+    mesh = _placed_mesh(path, scale, center, repair, stamp)
+    extent = mesh.bounds[1] - mesh.bounds[0] + 8.0 * spacing
+    nodes = float(np.prod(np.ceil(extent / spacing) + 1))
+    if nodes > MESH_GRID_NODES:
+        raise GeometryError(f"mesh file {path!r}: its SDF grid at sdf_spacing {spacing:g} m would have {nodes:.3g} "
+                            f"nodes (the mesh is {' x '.join(f'{e:.3g}' for e in extent - 8.0 * spacing)} m), above "
+                            f"{MESH_GRID_NODES:,}: check its scale, or give a coarser sdf_spacing")
+    return mesh_grid_sdf(mesh, spacing, padding=4.0 * spacing)
+
+
 SOLID_SHAPES = (Box, RoundedBox, Sphere, Halfspace, Capsule, Cylinder, Mound, CrestProfile)
 REGION_SHAPES = (Box, RoundedBox, Sphere, Halfspace, Capsule, Cylinder)
 
 #: kind -> definition, for every shape a wall body can have
 SHAPES = {cls.kind_name(): cls for cls in SOLID_SHAPES}
 SHAPES["grid"] = Grid
+SHAPES["mesh"] = Mesh          # a body's shape only (coasts read meshes as grids)
 
 
 def shape_of(kind: str):

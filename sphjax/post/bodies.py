@@ -28,7 +28,8 @@ def summary(scene, frames) -> str:
         if peak > 0:
             lines.append(f"     {'':<11} largest contact force {peak:.4g} N{per} at t = "
                          f"{float(np.asarray(frames['body_peak_contact_time'])[-1, k]):.4g} s (every step; MuJoCo's soft "
-                         "contact with the solids, the other bodies and the domain's faces: docs/bodies.md)")
+                         f"contact of time constant {body.contact.time_constant if body.contact else 0.02:g} s with the "
+                         "solids, the other bodies and the domain's faces: docs/bodies.md)")
     if "mooring_peak_tension" in frames:
         peak = np.asarray(frames["mooring_peak_tension"], float)[-1]
         when = np.asarray(frames["mooring_peak_time"], float)[-1]

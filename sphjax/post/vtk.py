@@ -332,9 +332,9 @@ def _body_rotations(ds, b: int, ks, dim: int) -> np.ndarray:
 
 def _body_extent(shape):
     """(lower, upper) corners of a box that holds a body's shape where it starts."""
+    if shape.type in ("box", "mesh"):
+        return shape.bounds(None, None)
     p = shape.params()
-    if shape.type == "box":
-        return np.asarray(shape.lower, float), np.asarray(shape.upper, float)
     c = np.asarray(p["center"], float)
     half = np.full(c.shape, float(p["radius"]))
     if shape.type == "cylinder":

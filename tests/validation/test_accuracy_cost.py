@@ -16,7 +16,7 @@ import pytest
 
 from experiments.accuracy_cost import sweep as ac
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group(__name__)]
 
 
 @pytest.fixture(scope="module")

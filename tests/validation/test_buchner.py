@@ -38,7 +38,7 @@ REFERENCE = ROOT / "tests" / "data" / "buchner2002_p1_pysph.csv"
 # (2026-12-23, 2-core AMD EPYC, jax 0.10.2: load 0.519, probe 0.516, i.e. 0.021 / 0.024 low)
 PLATEAU_TOLERANCE = 0.035
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group(__name__)]
 
 
 def _measurements():

@@ -25,7 +25,7 @@ HEIGHT_CSV = DATA / "mm1952_n2_a225in_table6_height.csv"
 A = 0.05715          # column width a, m (2.25 in)
 G = 9.81
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group(__name__)]
 
 # Measured 2026-12-23 (2-core AMD EPYC CPU, jax 0.10.2; pytest -s prints the tables): 2D front
 # mean 5.0 %, max 8.6 % (shift at the +0.2 bound; unconstrained best fit +0.302); Table 6 mean
