@@ -620,7 +620,7 @@ def rigid_bodies_for(scene) -> RigidBodies | None:
         if b.contact is not None and b.contact.time_constant < 2.0 * step:
             from sphjax.errors import ConfigError
             raise ConfigError(f"bodies.{i}.contact.time_constant = {b.contact.time_constant:g} s is shorter than "
-                              f"2 engine steps ({2.0 * step:.3g} s; MuJoCo would stiffen it silently): give at least that")
+                              f"2 engine steps ({2.0 * step:.3g} s; MuJoCo would soften it to that silently): give at least that")
     mujoco, mjx = _mjx()
     xml, dofs, untouched, fields = _model_xml(scene)
     model = mujoco.MjModel.from_xml_string(xml)

@@ -104,11 +104,14 @@ class Mooring(Model):
 class Contact(Model):
     """How hard a body's contacts are (MuJoCo's soft contact, its ``solref``): a contact pushes
     back like a spring and damper that close a penetration over about ``time_constant`` s, at
-    ``damping_ratio`` (1: critical, no bounce; below 1 the body bounces).  Against a fixed
-    solid, a face of the domain or the coast the body's values are used; between two bodies
-    MuJoCo averages theirs.  For a body of mass m against a rigid wall this is a stiffness of
-    about m / (0.95 tc^2 dr^2) N/m (MuJoCo's default impedance), so a debris stiffness k (ASCE 7
-    Chapter 6) gives tc = sqrt(m / (0.95 k)) / dr; the engine needs tc >= 2 of its steps."""
+    ``damping_ratio`` (1: critical, no bounce; below 1 the body bounces).  A body that sets
+    it has its values used against everything that does not (the domain's faces, fixed solids,
+    the coast, bodies without a ``contact``); between two bodies that both set it MuJoCo takes
+    the mean of their time constants and of their damping ratios.  For a body of mass m
+    against a rigid wall this is a stiffness of about m / (tc dr)^2 N/m once the penetration
+    passes MuJoCo's 1 mm impedance width, so a debris stiffness k (ASCE 7 Chapter 6) gives
+    tc = sqrt(m / k) / dr; at dr = 1 the peak force is the damper's, about twice the elastic
+    v sqrt(k m) of ASCE 7 (take dr < 1 to approach it).  The engine needs tc >= 2 of its steps."""
     time_constant: float = Field(0.02, gt=0, description="s (MuJoCo's default 0.02)")
     damping_ratio: float = Field(1.0, gt=0, description="1 = critically damped")
 

@@ -58,13 +58,19 @@ class SceneConfig(Model):
         resolved config, so that a run's outputs say what it was)."""
         if not isinstance(raw, dict) or not isinstance(raw.get("bodies"), list):
             return raw
-        spacing = raw.get("particles", {}).get("spacing") if isinstance(raw.get("particles"), dict) else None
+        particles = raw.get("particles")
+        spacing = particles.get("spacing") if isinstance(particles, dict) else getattr(particles, "spacing", None)
+        try:
+            spacing = float(spacing)            # YAML reads 1e-2 as a string; pydantic would coerce it
+        except (TypeError, ValueError):
+            return raw                          # particles.spacing itself is reported
+        if not (math.isfinite(spacing) and spacing > 0):
+            return raw
         bodies = []
         for b in raw["bodies"]:
             shape = b.get("shape") if isinstance(b, dict) else None
-            if (isinstance(shape, dict) and shape.get("type") == "mesh" and shape.get("sdf_spacing") is None
-                    and isinstance(spacing, (int, float)) and spacing > 0):
-                b = {**b, "shape": {**shape, "sdf_spacing": float(spacing)}}
+            if isinstance(shape, dict) and shape.get("type") == "mesh" and shape.get("sdf_spacing") is None:
+                b = {**b, "shape": {**shape, "sdf_spacing": spacing}}
             bodies.append(b)
         return {**raw, "bodies": bodies}
 

@@ -403,24 +403,29 @@ class Mesh(Shape):
         return {"center": self.center}
 
     def mesh(self):
-        """The watertight ``trimesh.Trimesh`` in metres, placed (read once per process)."""
-        return _placed_mesh(*self._key()[:5])
+        """The watertight ``trimesh.Trimesh`` in metres, placed (a copy of the one read once per
+        process)."""
+        mesh = _centred_mesh(*self._key()).copy()
+        mesh.apply_translation(np.asarray(self.center, float))
+        return mesh
 
     def _key(self):
         path = os.path.abspath(self.file)
         try:
-            stamp = os.stat(path).st_mtime_ns
+            stat = os.stat(path)
+            stamp = (stat.st_mtime_ns, stat.st_size)
         except OSError:
-            stamp = 0
+            stamp = None
         scale = tuple(np.broadcast_to(np.asarray(self.scale, float), (3,)).tolist())
-        return path, scale, tuple(float(c) for c in self.center), self.repair, stamp, self.sdf_spacing
+        return path, scale, self.repair, stamp
 
     def params(self):
         if self.sdf_spacing is None:
-            raise ValueError("a mesh shape's sdf_spacing is set from particles.spacing when the scene is read")
-        grid = _mesh_grid(*self._key())
-        return {"center": np.asarray(self.center, float), "origin": grid.origin, "spacing": grid.spacing,
-                "values": grid.values}
+            from sphjax.errors import ConfigError
+            raise ConfigError("a mesh body's shape needs sdf_spacing (a scene fills it from particles.spacing)")
+        grid = _mesh_grid(*self._key(), self.sdf_spacing)       # about the centre of volume
+        return {"center": np.asarray(self.center, float), "origin": grid.origin + np.asarray(self.center, float),
+                "spacing": grid.spacing, "values": grid.values}
 
     def bounds(self, lower, upper):
         lo, hi = self.mesh().bounds
@@ -432,10 +437,12 @@ class Mesh(Shape):
 
 
 @functools.lru_cache(maxsize=32)
-def _placed_mesh(path, scale, center, repair, stamp):
+def _centred_mesh(path, scale, repair, stamp):
+    """The mesh of ``path`` scaled, its centre of volume at the origin (cached: not to be
+    changed; :meth:`Mesh.mesh` hands out placed copies)."""
     from sphjax.geometry.mesh import load_mesh
     mesh = load_mesh(path, scale=np.asarray(scale), repair=repair, to_origin=False)
-    mesh.apply_translation(np.asarray(center, float) - mesh.center_mass)
+    mesh.apply_translation(-mesh.center_mass)
     return mesh
 
 
@@ -444,9 +451,10 @@ MESH_GRID_NODES = 10_000_000
 
 
 @functools.lru_cache(maxsize=32)
-def _mesh_grid(path, scale, center, repair, stamp, spacing):
+def _mesh_grid(path, scale, repair, stamp, spacing):
+    """The SDF grid of the centred mesh (the same for every place a body starts)."""
     from sphjax.geometry.mesh import GeometryError, mesh_grid_sdf
-    mesh = _placed_mesh(path, scale, center, repair, stamp)
+    mesh = _centred_mesh(path, scale, repair, stamp)
     extent = mesh.bounds[1] - mesh.bounds[0] + 8.0 * spacing
     nodes = float(np.prod(np.ceil(extent / spacing) + 1))
     if nodes > MESH_GRID_NODES:
