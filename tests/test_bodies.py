@@ -15,8 +15,9 @@ from sphjax.config import ConfigError
 from sphjax.params import initial_params
 from sphjax.simulate import build
 
-#: one worker runs the module, so that its module-scoped runs are made once
-pytestmark = pytest.mark.xdist_group(__name__)
+#: one worker runs the tests on the engine-only 2D fixture, so that it is made once; the
+#: module's other tests spread over the workers
+ENGINE_2D = pytest.mark.xdist_group("bodies_engine_2d")
 
 
 def float_dict(**kw):
@@ -270,7 +271,7 @@ def _flap(dim):
         return float_dict(dtype="float64", bodies=[
             {"name": "flap", "shape": {"type": "box", "lower": [0.28, 0.15], "upper": [0.32, 0.25]}, "density": 500.0,
              "hinge": {"point": [0.3, 0.25]}, "angular_velocity": 0.3},
-            _hung("taut", 0.05), _hung("slack", 0.42, length=0.05), *_dropped()])
+            _hung("taut", 0.05), _hung("slack", 0.42, length=0.05), *_dropped(), *_stacked()])
     return {"name": "flap3d", "dim": 3, "dtype": "float64", "domain": {"lower": [0.0, 0.0, 0.0], "upper": [0.6, 0.6, 0.4]},
             "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]},
                        "lattice": "cubic", "initial": {"type": "hydrostatic"}}],
@@ -289,13 +290,23 @@ def _dropped():
             for name, x0, extra in (("soft", 0.1, {}), ("hard", 0.4, {"contact": {"time_constant": 0.004}}))]
 
 
+def _stacked():
+    """A box 0.14 m x 0.03 m on the floor under the flap and a heavier one 0.08 m x 0.03 m
+    dropped on it from 1 cm (both free to heave only)."""
+    return [{"name": "base", "shape": {"type": "box", "lower": [0.22, 0.0], "upper": [0.36, 0.03]},
+             "density": 500.0, "free": ["y"]},
+            {"name": "top", "shape": {"type": "box", "lower": [0.25, 0.04], "upper": [0.33, 0.07]},
+             "density": 800.0, "free": ["y"]}]
+
+
 @pytest.fixture(scope="module")
 def engine_2d():
-    """The engine alone on the 2D flap, the hung boxes and the dropped boxes, 6,000 steps (one
+    """The engine alone on the 2D flap, the hung, dropped and stacked boxes, 6,000 steps (one
     compile for their tests)."""
     return _engine_run(_flap(2), 6000, "flap", "taut", "slack", "soft", "hard")
 
 
+@ENGINE_2D
 def test_a_mooring_line_is_a_pull_only_spring(engine_2d):
     """The engine alone: a box hung from a taut vertical line (free to heave only) oscillates
     about its weight's stretch m g / k with the period 2 pi sqrt(m / k) (measured 0.005 %),
@@ -319,7 +330,7 @@ def test_a_mooring_line_is_a_pull_only_spring(engine_2d):
     assert np.allclose(fall[free], -0.5 * g * t[free] ** 2, atol=2 * g * dt * t[free].max())
 
 
-@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("dim", [pytest.param(2, marks=ENGINE_2D), 3])
 def test_a_hinged_body_turns_about_its_pivot(dim, request):
     """The engine alone: a flap hinged at its top swings about the pivot as a compound
     pendulum (period 2 pi sqrt(I_p / (m g d)) within 0.1 %: measured 0.002 % in 2D); its
@@ -389,7 +400,7 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     in 5 engine substeps (at 1 ms steps they kept bouncing)."""
     import trimesh
 
-    from sphjax.bodies.engine import substeps
+    from sphjax.bodies.mjcf import substeps
     raw = {"name": "rest3d", "dim": 3, "domain": {"lower": [0.0, 0.0, 0.0], "upper": [1.0, 1.0, 0.6]},
            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]},
                       "lattice": "cubic", "initial": {"type": "hydrostatic"}}],
@@ -413,7 +424,8 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     @jax.jit
     def settle(s):
         return jax.lax.scan(lambda s, _: (bodies.advance(s, 0.0), None), s, None, length=1000)[0]
-    poses = bodies.poses(settle(state))
+    state = settle(state)
+    poses = bodies.poses(state)
     crate, log = poses["crate"], poses["log"]
     up = np.abs(np.asarray(crate["rotation"])[2])              # how each body axis points up
     k = int(np.argmax(up))                                      # the axis that ends vertical
@@ -424,8 +436,16 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     assert abs(float(poses["cone"]["origin"][2]) - 0.02) < 1e-3   # on its base: h / 4
     assert float(np.asarray(poses["cone"]["rotation"])[2, 2]) > 0.999
     assert float(jnp.linalg.norm(crate["velocity"])) < 1e-2 and float(jnp.linalg.norm(log["velocity"])) < 1e-2
+    # each carried by what it rests on (the substeps' mean force): its weight, within 0.5 %
+    parts, by = [name for name, _ in bodies.parts], np.asarray(state["part_contact_force"])
+    for k, part in enumerate(("domain.lower.2", "block", "domain.lower.2")):
+        weight = np.zeros(3)
+        weight[2] = 9.81 * bodies.masses()[k]
+        np.testing.assert_allclose(by[k, parts.index(part)], weight, atol=5e-3 * weight[2])
+        np.testing.assert_allclose(np.delete(by[k], parts.index(part), axis=0), 0.0, atol=1e-6 * weight[2])
 
 
+@ENGINE_2D
 def test_a_body_s_contact_time_constant_sets_how_hard_it_lands(engine_2d):
     """The engine alone: two boxes dropped at 1.3 m/s on the floor, one with MuJoCo's default
     contact (time constant 0.02 s) and one five times stiffer (0.004 s): the critically damped
@@ -445,9 +465,35 @@ def test_a_body_s_contact_time_constant_sets_how_hard_it_lands(engine_2d):
     assert 4.5 < peaks[1] / peaks[0] < 5.0
     for name in ("soft", "hard"):
         assert abs(poses[name]["origin"][-1, 1] - 0.02) < 2e-4 and abs(poses[name]["velocity"][-1, 1]) < 1e-2
+    # booked against what they touched: the floor, and nothing else
+    parts = [name for name, _ in bodies.parts]
+    floor = parts.index("domain.lower.1")
+    by = np.asarray(state["peak_part_contact_force"])[k:k + 2]
+    np.testing.assert_allclose(by[:, floor], peaks, rtol=1e-6)
+    assert np.all(np.delete(by, floor, axis=1) == 0.0)
     too_short = float_dict(bodies=[{**_dropped()[1], "contact": {"time_constant": 1e-4}}])
     with pytest.raises(ConfigError, match="bodies.0.contact.time_constant"):
         rigid_bodies_for(sphjax.build_scene(sphjax.parse_config(too_short)))
+
+
+@ENGINE_2D
+def test_contact_forces_are_booked_against_what_each_body_touches(engine_2d):
+    """The engine alone: a box dropped on a box lying on the floor; at rest the top box is
+    held up by the bottom one with its own weight, the bottom one by the floor with both
+    weights and pressed down by the top one with the top's (to 1e-4 relative); each body's
+    forces by part sum to its contact force; nothing else touches them."""
+    bodies, _, state, _ = engine_2d
+    names, parts = [lay.name for lay in bodies.layouts], [name for name, _ in bodies.parts]
+    g = 9.81 * bodies.masses()
+    by = np.asarray(state["part_contact_force"])                       # (R, P, D), the last step
+    np.testing.assert_allclose(by.sum(axis=1), np.asarray(state["contact_force"]), rtol=1e-9, atol=1e-9)
+    b, t = names.index("base"), names.index("top")
+    expect = {(t, "base"): g[t], (b, "domain.lower.1"): g[b] + g[t], (b, "top"): -g[t]}
+    for k in (b, t):
+        for j, part in enumerate(parts):
+            np.testing.assert_allclose(by[k, j], [0.0, expect.get((k, part), 0.0)], rtol=1e-4, atol=1e-6 * g[k],
+                                       err_msg=f"{names[k]} from {part}")
+    assert parts == ["domain.lower.0", "domain.upper.0", "domain.lower.1", "domain.upper.1", *names]
 
 
 def _held_pair(box_stl, dx):

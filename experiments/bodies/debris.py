@@ -32,6 +32,15 @@ def box_outline(origin, rotation, half):
     return origin + corners @ rotation.T
 
 
+def by_part(scene, f) -> dict:
+    """The container's peak contact force from each part it touched, with its time (every step)."""
+    from sphjax.bodies.mjcf import contact_parts
+    peak = np.asarray(f["body_peak_part_contact_force"], float)[-1, 0]
+    when = np.asarray(f["body_peak_part_contact_time"], float)[-1, 0]
+    return {name: {"peak_n_per_m": float(peak[j]), "time_s": float(when[j])}
+            for j, name in enumerate(contact_parts(scene)) if peak[j] > 0}
+
+
 def run(overrides: list[str]) -> dict:
     scene = sphjax.load_scene(CONFIG, overrides)
     t0 = time.perf_counter()
@@ -54,6 +63,7 @@ def run(overrides: list[str]) -> dict:
                 "peak_fluid_force_n_per_m": float(force[j]), "peak_fluid_force_time_s": float(t[j]),
                 "peak_contact_force_n_per_m": float(np.asarray(f["body_peak_contact_force"])[-1, 0]),
                 "peak_contact_time_s": float(np.asarray(f["body_peak_contact_time"])[-1, 0]),
+                "peak_contact_by_part": by_part(scene, f),
                 "wall_s": wall, "particles": scene.n_particles}}
 
 
@@ -152,6 +162,9 @@ def main(argv=None):
               f"(furthest x {s['furthest_x_m']:.3f} m; speed {s['final_speed_m_s']:.3f} m/s at the end); water's peak force "
               f"{s['peak_fluid_force_n_per_m']:.0f} N/m at {s['peak_fluid_force_time_s']:.2f} s; peak contact force "
               f"{s['peak_contact_force_n_per_m']:.0f} N/m at {s['peak_contact_time_s']:.3f} s; {s['wall_s']:.0f} s")
+        print(f"{'':<11} its peak contact force by what it touched: " + "; ".join(
+            f"{part} {p['peak_n_per_m']:.0f} N/m at {p['time_s']:.3f} s"
+            for part, p in sorted(s["peak_contact_by_part"].items(), key=lambda kv: -kv[1]["peak_n_per_m"])))
     OUT.mkdir(exist_ok=True)
     meta = {"command": "python experiments/bodies/debris.py" + (f" --t-end {args.t_end}" if args.t_end else ""),
             "date": date.today().isoformat(), "machine": f"{platform.processor() or platform.machine()}, "

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import sphjax
-from sphjax.bodies.engine import mooring_length
+from sphjax.bodies.mjcf import mooring_length
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "out"

@@ -114,20 +114,26 @@ def write_best(study, out, best_vars):
     (out / "best_design.yaml").write_text(text)
 
 
-def shore_profile(study, params) -> tuple[np.ndarray, np.ndarray]:
+def shore_profile(study, params, *more):
     """(bin centres along the shore's first bin axis, normal impulse per bin) of the
-    design objective's rollout at ``params`` (the plain rollout, no ensemble)."""
+    design objective's rollout at ``params`` (the plain rollout, no ensemble).  With more
+    designs (``shore_profile(study, a, b)``), a list of those pairs, one per design, from
+    one compiled rollout."""
     c = study.config
     f = loss_fn(study.scene, c.loss.kind, c.loss.part, structure=c.structure)
-    _, record = sim_jit(f.final_state)(params)
+    rollout = sim_jit(f.final_state)
     scene = f.scene
     part = c.loss.part or impulse.shore_name(scene)
     k = impulse.part_index(scene, part)
     grid = impulse.layout(scene)[k]
-    bins = np.asarray(record["normal_impulse"][k])[: grid.n_bins].reshape(grid.shape)
-    while bins.ndim > 1:
-        bins = bins.sum(axis=-1)
-    return grid.centres(0), bins
+    profiles = []
+    for p in (params, *more):
+        _, record = rollout(p)
+        bins = np.asarray(record["normal_impulse"][k])[: grid.n_bins].reshape(grid.shape)
+        while bins.ndim > 1:
+            bins = bins.sum(axis=-1)
+        profiles.append((grid.centres(0), bins))
+    return profiles if more else profiles[0]
 
 
 def comparison_figure(study, summary: dict, path) -> Path:
@@ -137,8 +143,7 @@ def comparison_figure(study, summary: dict, path) -> Path:
     import matplotlib.pyplot as plt
     p0 = study.scene.initial_params()
     best = p0.with_solid(study.config.structure, summary["best_params"])
-    x0, b0 = shore_profile(study, p0)
-    x1, b1 = shore_profile(study, best)
+    (x0, b0), (x1, b1) = shore_profile(study, p0, best)
     axis = "xyz"[impulse.layout(study.scene)[impulse.part_index(study.scene, study.config.loss.part or
                                                                 impulse.shore_name(study.scene))].axes[0]]
     fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)

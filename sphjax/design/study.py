@@ -99,50 +99,46 @@ class _Objective:
                             with_status=True, truncate=sm.truncate, mesh=None if fd_mesh else mesh)
         # every output on every device: each process of a jax.distributed study reads them all
         jit = sim_jit if mesh is None else functools.partial(sim_jit, out_shardings=replicated(mesh))
-        self.value = jit(self.loss)
 
-        def impulse_objective(v, ref):
-            imp, status = self.loss(params0.with_solid(name, v))
-            return (imp / ref if conf.loss.normalise else imp), (imp, status)
+        def impulse_term(v):
+            return self.loss(params0.with_solid(name, v))
 
-        def other_objective(v):
+        def other_term(v):
             params = params0.with_solid(name, v)
             mat = material(scene, params, name) if scene.walls else jnp.zeros(())
             part_mat = conf.loss.material_weight * mat
             part_pen = penalty(scene, conf, params) if conf.constraints.method == "penalty" else jnp.zeros(())
             return part_mat + part_pen, (part_mat, part_pen, mat)
 
-        def objective(v, ref):
-            part_imp, (imp, status) = impulse_objective(v, ref)
-            other, (part_mat, part_pen, mat) = other_objective(v)
-            return part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat, jnp.zeros((0,), jnp.int32))
-
-        def smoothed_value_and_grad(v, ref):
-            """smoothing.gradient = finite_difference: central differences of the (ensemble)
-            impulse term, exact gradients of the material and penalty terms."""
-            fd = central_difference_fn(lambda u: impulse_objective(u, ref),
-                                       {k: sm.step * (np.asarray(b.upper, float) - np.asarray(b.lower, float))
-                                        for k, b in conf.variables.items()},
-                                       {k: b.lower for k, b in conf.variables.items()},
-                                       {k: b.upper for k, b in conf.variables.items()},
-                                       valid=lambda aux: aux[1] == 0, batch=sm.batch, mesh=fd_mesh)
-            part_imp, (imp, _), g_imp, (_, statuses) = fd(v)
-            # an overflow at any point re-allocates and repeats the whole evaluation; a
-            # perturbed design whose rollout went bad otherwise (a blow-up, e.g. a gap between
-            # two solids too narrow for the walls) is left out of its component's difference
-            # (one-sided from the centre); a bad centre stops the study
-            overflow = jnp.any(statuses == Status.NEIGHBOUR_OVERFLOW)
-            status = jnp.where(overflow, np.int32(Status.NEIGHBOUR_OVERFLOW), statuses[0])
-            (other, (part_mat, part_pen, mat)), g_other = jax.value_and_grad(other_objective, has_aux=True)(v)
-            grad = jax.tree.map(jnp.add, g_imp, g_other)
-            return (part_imp + other, (imp, status, part_imp, part_mat, part_pen, mat, statuses[1:])), grad
+        def terms(v):
+            """The impulse term (its value and gradient, un-normalised: the study divides
+            them by the initial design's impulse, which iteration 0 measures) and the
+            material and penalty terms.  smoothing.gradient = finite_difference: central
+            differences of the (ensemble) impulse, exact gradients of the other terms."""
+            if sm.gradient == "finite_difference":
+                fd = central_difference_fn(impulse_term,
+                                           {k: sm.step * (np.asarray(b.upper, float) - np.asarray(b.lower, float))
+                                            for k, b in conf.variables.items()},
+                                           {k: b.lower for k, b in conf.variables.items()},
+                                           {k: b.upper for k, b in conf.variables.items()},
+                                           valid=lambda aux: aux == 0, batch=sm.batch, mesh=fd_mesh)
+                imp, _, g_imp, statuses = fd(v)
+                # an overflow at any point re-allocates and repeats the whole evaluation; a
+                # perturbed design whose rollout went bad otherwise (a blow-up, e.g. a gap
+                # between two solids too narrow for the walls) is left out of its component's
+                # difference (one-sided from the centre); a bad centre stops the study
+                overflow = jnp.any(statuses == Status.NEIGHBOUR_OVERFLOW)
+                status = jnp.where(overflow, np.int32(Status.NEIGHBOUR_OVERFLOW), statuses[0])
+                fd_status = statuses[1:]
+            else:
+                (imp, status), g_imp = jax.value_and_grad(impulse_term, has_aux=True)(v)
+                fd_status = jnp.zeros((0,), jnp.int32)
+            (other, (part_mat, part_pen, mat)), g_other = jax.value_and_grad(other_term, has_aux=True)(v)
+            return (imp, status, fd_status, g_imp), (other, part_mat, part_pen, mat, g_other)
 
         # a fresh closure each time: jax caches traces by function, and the trace holds the
         # neighbour buffers of the loss it was made with
-        if sm.gradient == "finite_difference":
-            self.value_and_grad = jit(lambda v, ref: smoothed_value_and_grad(v, ref))
-        else:
-            self.value_and_grad = jit(jax.value_and_grad(lambda v, ref: objective(v, ref), has_aux=True))
+        self.terms = jit(lambda v: terms(v))
 
 
 def spread_points(conf, params0, mesh) -> bool:
@@ -204,15 +200,7 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         start = len(history)
         log(f"resuming {out} at iteration {start}")
 
-    impulse0 = history[0]["impulse"] if history else None
-    if impulse0 is None:
-        t0 = time.perf_counter()
-        imp0, st0 = objective.run(lambda fn: fn.value(params0), lambda r: _overflowed(r[1]))
-        if int(st0):
-            raise RuntimeError(f"the initial design's rollout is not clean: {Status.describe(int(st0))}")
-        impulse0 = float(imp0)
-        log(f"initial design: shore impulse {impulse0:.5g} N s (rollout {time.perf_counter() - t0:.1f} s incl. compile)")
-    ref = jnp.asarray(max(abs(impulse0), 1e-12), jnp.float32 if scene.dtype == "float32" else jnp.float64)
+    impulse0 = history[0]["impulse"] if history else None     # None: iteration 0 measures it
     cols = [TextColumn("iter {task.completed}/{task.total}"), BarColumn(),
             TextColumn("loss {task.fields[loss]:.5g}  |g| {task.fields[gnorm]:.3g}  {task.fields[sec]:.1f} s/iter"),
             TimeRemainingColumn()]
@@ -220,9 +208,18 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
         task = bar.add_task("design", total=n_iter, completed=start, loss=float("nan"), gnorm=float("nan"), sec=0.0)
         for it in range(start, n_iter):
             t0 = time.perf_counter()
-            (loss, aux), grad = objective.run(lambda fn: jax.block_until_ready(fn.value_and_grad(vars_, ref)),
-                                              lambda r: _overflowed(r[0][1][1]))
-            imp, status, p_imp, p_mat, p_pen, mat, fd_status = aux
+            (imp, status, fd_status, g_imp), (other, p_mat, p_pen, mat, g_other) = objective.run(
+                lambda fn: jax.block_until_ready(fn.terms(vars_)), lambda r: _overflowed(r[0][1]))
+            if impulse0 is None:
+                impulse0 = float(imp)
+                log(f"initial design: shore impulse {impulse0:.5g} N s (iteration 0, "
+                    f"{time.perf_counter() - t0:.1f} s incl. compile)")
+            # the loss: the impulse over the initial design's (loss.normalise), plus the
+            # material and penalty terms
+            ref = max(abs(impulse0), 1e-12) if conf.loss.normalise else 1.0
+            p_imp = imp / jnp.asarray(ref, imp.dtype)
+            loss = p_imp + other
+            grad = jax.tree.map(lambda a, b: a / jnp.asarray(ref, a.dtype) + b, g_imp, g_other)
             gnorm = float(optax.tree.norm(grad))
             params = params0.with_solid(name, vars_)
             cons = {k: float(v) for k, v in constraint_values(scene, conf, params).items()}
@@ -239,6 +236,9 @@ def run_study(study: Study, out: Path, resume: bool = False, progress: bool = Tr
                     f"went bad ({Status.describe(int(np.bitwise_or.reduce(dropped)))}); their components "
                     f"use one-sided differences")
             if int(status) or not np.isfinite(gnorm):
+                if not history:      # nothing to keep, and no impulse to normalise a resumed study by
+                    raise RuntimeError(f"the initial design's rollout is not clean ({Status.describe(int(status))}, "
+                                       f"|g| = {gnorm:g}); no iteration was recorded")
                 rec["wall_time"] = time.perf_counter() - t0
                 history.append(rec)
                 if write:

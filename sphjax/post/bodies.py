@@ -30,6 +30,13 @@ def summary(scene, frames) -> str:
                          f"{float(np.asarray(frames['body_peak_contact_time'])[-1, k]):.4g} s (every step; MuJoCo's soft "
                          f"contact of time constant {body.contact.time_constant if body.contact else 0.02:g} s with the "
                          "solids, the other bodies and the domain's faces: docs/bodies.md)")
+            if "body_peak_part_contact_force" in frames:
+                from sphjax.bodies.mjcf import contact_parts
+                by = np.asarray(frames["body_peak_part_contact_force"], float)[-1, k]
+                when = np.asarray(frames["body_peak_part_contact_time"], float)[-1, k]
+                touched = [(by[j], n, when[j]) for j, n in enumerate(contact_parts(scene)) if by[j] > 0]
+                lines.append(f"     {'':<11} by what it touched: " + "; ".join(
+                    f"{n} {p:.4g} N{per} at t = {w:.4g} s" for p, n, w in sorted(touched, reverse=True)))
     if "mooring_peak_tension" in frames:
         peak = np.asarray(frames["mooring_peak_tension"], float)[-1]
         when = np.asarray(frames["mooring_peak_time"], float)[-1]
@@ -37,7 +44,7 @@ def summary(scene, frames) -> str:
         lines.append(f"{'moorings':<16} largest tension (every step): " + "; ".join(
             f"{n} {p:.4g} N{per} at t = {w:.4g} s" if p > 0 else f"{n} slack throughout"
             for n, p, w in zip(lines_, peak, when)))
-    from sphjax.bodies.engine import uncontacted
+    from sphjax.bodies.mjcf import uncontacted
     apart = uncontacted(scene.config)
     if apart:
         lines.append(f"     {'':<11} no contact in the engine with {', '.join(apart)}: the bodies meet "

@@ -47,6 +47,18 @@ def _body_variables(scene, f) -> dict:
         "body_peak_contact_time": xr.Variable(("time", "body"), f["body_peak_contact_time"], attrs={
             "units": "s", "long_name": "start of the step of the largest contact force so far"}),
     }
+    if "body_peak_part_contact_force" in f:
+        out["body_part_contact_force"] = xr.Variable(
+            ("time", "body", "contact_part", "dim"), f["body_part_contact_force"], attrs={
+                "units": "N m-1" if scene.dim == 2 else "N", "long_name": f"contact force on the body from each "
+                f"contact part{per} in the frame's last step (they sum to body_contact_force)"})
+        out["body_peak_part_contact_force"] = xr.Variable(
+            ("time", "body", "contact_part"), f["body_peak_part_contact_force"], attrs={
+                "units": "N m-1" if scene.dim == 2 else "N", "long_name": f"largest contact force on the body from "
+                f"each contact part so far{per}, over every step (the body's peak impact on a structure)"})
+        out["body_peak_part_contact_time"] = xr.Variable(
+            ("time", "body", "contact_part"), f["body_peak_part_contact_time"], attrs={
+                "units": "s", "long_name": "start of the step of the largest contact force from the part so far"})
     rot, w, tq = f["body_rotation"], f["body_angular_velocity"], f["body_torque"]
     if scene.dim == 2:
         angle = f["body_angle"] if "body_angle" in f else np.arctan2(rot[..., 1, 0], rot[..., 0, 0])
@@ -108,6 +120,11 @@ def to_dataset(result) -> xr.Dataset:
         data.update(_body_variables(s, f))
         coords_more["body"] = ("body", np.asarray([b.name for b in s.config.bodies], object),
                                {"long_name": "rigid body (the scene's bodies section)"})
+        if "body_peak_part_contact_force" in f:
+            from sphjax.bodies.mjcf import contact_parts
+            coords_more["contact_part"] = ("contact_part", np.asarray(contact_parts(s), object), {
+                "long_name": "what a body's contact forces are booked against: a domain face, a solid, a coast "
+                "or a body"})
         lines = [f"{b.name}.{j}" for b in s.config.bodies for j in range(len(b.moorings))]
         if lines:
             coords_more["mooring"] = ("mooring", np.asarray(lines, object), {
