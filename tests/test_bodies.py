@@ -101,8 +101,9 @@ def test_scene_without_bodies_has_no_body_state_or_code():
     assert sim_p.bodies is None and state_p.bodies == {}
     assert len(jax.tree.leaves(state_p)) == 13            # the particle state's own fields only
     assert "effect.bodies" not in text_p and "effect.bodies" in text_b
-    assert sorted(state_b.bodies) == ["contact_force", "force", "peak_contact_force", "peak_contact_time", "qacc_warmstart", "qpos",
-                                      "qvel", "torque"]
+    assert sorted(state_b.bodies) == ["contact_force", "force", "part_contact_force", "peak_contact_force",
+                                      "peak_contact_time", "peak_part_contact_force", "peak_part_contact_time",
+                                      "qacc_warmstart", "qpos", "qvel", "torque"]
 
 
 def _run(raw):
@@ -396,7 +397,9 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     """The engine alone in 3D: a spinning box (ball joint, quaternion pose) dropped on the floor,
     a cylinder (a prism in the engine) dropped on a fixed block and a cone read from an STL
     file (a mesh body: its convex hull in the engine) dropped on its base come to rest on them,
-    the cone's centre of volume at a quarter of its height.  The scene's 1.05 ms step is taken
+    the cone's centre of volume at a quarter of its height; each is carried by what it rests
+    on with its weight, and a bar hinged at one end, resting its other on the block, by the
+    block with its moment's share.  The scene's 1.05 ms step is taken
     in 5 engine substeps (at 1 ms steps they kept bouncing)."""
     import trimesh
 
@@ -410,7 +413,9 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
                       {"name": "log", "shape": {"type": "cylinder", "center": [0.75, 0.75, 0.4], "radius": 0.05,
                                                 "half_height": 0.03}, "density": 600.0},
                       {"name": "cone", "shape": {"type": "mesh", "file": meshes["cone"], "center": [0.75, 0.2, 0.3]},
-                       "density": 600.0}],
+                       "density": 600.0},
+                      {"name": "gate", "shape": {"type": "box", "lower": [0.35, 0.62, 0.2], "upper": [0.65, 0.66, 0.24]},
+                       "density": 500.0, "hinge": {"point": [0.35, 0.64, 0.2], "axis": [0.0, 1.0, 0.0]}}],
            "particles": {"spacing": 0.05}, "effects": ["gravity", "pressure", "walls", "bodies"],
            "gravity": [0.0, 0.0, -9.81], "solver": {"t_end": 0.1, "frame_interval": 0.1}}
     scene = sphjax.build_scene(sphjax.parse_config(raw))
@@ -418,7 +423,7 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     bodies = rigid_bodies_for(scene)
     cone = trimesh.load(meshes["cone"])
     np.testing.assert_allclose(bodies.masses(), [400.0 * 0.1 * 0.06 * 0.04, 600.0 * np.pi * 0.05 ** 2 * 0.06,
-                                                 600.0 * cone.volume])
+                                                 600.0 * cone.volume, 500.0 * 0.3 * 0.04 * 0.04])
     state = jax.tree.map(jnp.asarray, bodies.init_state(np.float32))
 
     @jax.jit
@@ -443,6 +448,15 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
         weight[2] = 9.81 * bodies.masses()[k]
         np.testing.assert_allclose(by[k, parts.index(part)], weight, atol=5e-3 * weight[2])
         np.testing.assert_allclose(np.delete(by[k], parts.index(part), axis=0), 0.0, atol=1e-6 * weight[2])
+    # the hinged gate (pivot at its bottom edge, its centre 0.15 m out) rests its last 5 cm on
+    # the block: the block holds it up with m g 0.15 / x, x the lever of the contact's centre,
+    # 0.25 to 0.30 m; the contact force is the contacts' own, not the hinge's reaction
+    lift = by[3, parts.index("block")]
+    print("gate: lift from the block / m g", (lift / (9.81 * bodies.masses()[3])).tolist())
+    mg = 9.81 * bodies.masses()[3]
+    assert 0.5 * mg * (1 - 1e-3) < lift[2] < 0.6 * mg and abs(lift[0]) < 1e-2 * mg and abs(lift[1]) < 1e-6 * mg
+    np.testing.assert_allclose(np.delete(by[3], parts.index("block"), axis=0), 0.0, atol=1e-6 * mg)
+    np.testing.assert_allclose(np.asarray(state["contact_force"])[3], lift, rtol=1e-6)
 
 
 @ENGINE_2D
@@ -612,3 +626,30 @@ def test_compare_reports_a_body_outcome_with_its_spread():
     assert "the seawall cuts the peak contact force of body container (solids, bodies, domain) by 52.9 %" in text
     assert "the seawall moves the final position of body container along x 67 cm" in text and "seaward" in text
     assert compare.body_measures(sphjax.build_scene(sphjax.load_config("dam_break_2d")), {"time": [0.0]}) == {}
+    # by what it touched: the beach's column in the table, the seawall's (with it only) in the
+    # line on the seawall itself; the parts nothing touched and the body's own left out
+    from sphjax.bodies.mjcf import contact_parts
+    bare_scene = sphjax.build_scene(bare)
+
+    def parted(sc, end_x, contact, **peaks):
+        names, by = contact_parts(sc), np.zeros((3, 1, len(contact_parts(sc))))
+        for part, p in peaks.items():
+            by[:, 0, names.index(part)] = p
+        return {**frames(end_x, contact), "body_peak_part_contact_force": by}
+    assert contact_parts(scene) == ["domain.lower.0", "domain.upper.0", "domain.lower.1", "domain.upper.1",
+                                    "beach", "seawall", "container"]
+    m = compare.body_measures(scene, parted(scene, 1.25, 1700.0, seawall=1900.0, beach=800.0))
+    assert m["body:container:peak_contact_force_from_seawall"] == 1900.0
+    assert m["body:container:peak_contact_force_from_beach"] == 800.0
+    assert m["body:container:peak_contact_force_from_domain.lower.1"] == 0.0
+    assert "body:container:peak_contact_force_from_container" not in m
+    members = {"with_seawall": [compare.body_measures(scene, parted(scene, x, c, seawall=w, beach=b))
+                                for x, c, w, b in ((1.25, 1700.0, 1900.0, 800.0), (1.26, 1500.0, 1700.0, 600.0))],
+               "without_seawall": [compare.body_measures(bare_scene, parted(bare_scene, x, c, beach=c))
+                                   for x, c in ((1.9, 3500.0), (1.95, 3300.0))]}
+    text, rows = compare.report("seawall", ("with_seawall", "without_seawall"), members, 2, "beach")
+    assert [r["key"].rsplit(":", 1)[1] for r in rows] == ["peak_contact_force", "peak_contact_force_from_beach",
+                                                         "peak_fluid_force", "final_x", "displacement"]
+    assert rows[1]["words"] == "peak contact force of body container from beach"
+    assert rows[1]["change"] == pytest.approx(700.0 / 3400.0 - 1.0)
+    assert "loads on the seawall itself (with it only): peak contact force of body container on it 1800 ± 1.4e+02 N/m" in text

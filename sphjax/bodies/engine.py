@@ -81,8 +81,10 @@ class RigidBodies:
         engine either): the bodies meet them through the water only.  moorings: (body
         name, line index in its ``moorings``, MuJoCo tendon id) of every mooring line.
       parts: (name, MuJoCo geom ids) of what the contact forces are booked against
-        (:func:`sphjax.bodies.mjcf.contact_parts`); contact_rows: for each of MJX's
-        constraint rows, the index of the contact it belongs to (-1: not a contact).
+        (:func:`sphjax.bodies.mjcf.contact_parts`); contact_decode: for each of MJX's
+        contacts, the constraint rows of its normal force (padded with the row count, which
+        reads 0) and of its two tangential ones (plus and minus), and whether the friction
+        cone is MuJoCo's pyramid (:meth:`part_forces`).
     """
 
     scene: object
@@ -93,7 +95,7 @@ class RigidBodies:
     untouched: tuple = ()
     moorings: tuple = ()
     parts: tuple = ()
-    contact_rows: np.ndarray | None = None
+    contact_decode: tuple | None = None
 
     @property
     def names(self) -> tuple:
@@ -114,8 +116,9 @@ class RigidBodies:
         solver's starting point, the last step's accelerations); the fluid's ``force``
         (R, D), N, and ``torque`` (R, 1 | 3), N m, on each body (zero until the first
         evaluation); the engine's ``contact_force`` (R, D), N, on each body in the last step
-        (contacts with the other bodies, the solids and the domain's faces, along its free
-        translations), and the largest contact force so far, ``peak_contact_force`` (R,) N,
+        (contacts with the other bodies, the solids, the coast and the domain's faces, in every
+        direction: a hinged body's and a held direction's too), and the largest contact force
+        so far, ``peak_contact_force`` (R,) N,
         with the time of the step it came in, ``peak_contact_time`` (R,) s; with mooring lines,
         each line's ``mooring_tension`` (M,) N in the last step and its running peak
         ``peak_mooring_tension`` (M,) with its time ``peak_mooring_time`` (M,) s; the contact
@@ -214,14 +217,10 @@ class RigidBodies:
         d = self.data0.replace(qpos=bodies["qpos"].astype(xfrc.dtype), qvel=bodies["qvel"].astype(xfrc.dtype),
                                qacc_warmstart=bodies["qacc_warmstart"].astype(xfrc.dtype), xfrc_applied=xfrc)
 
-        def contact_of(d):
-            return jnp.stack([jnp.zeros((dim,), dtype).at[jnp.asarray([ax for ax, _, _ in lay.translation], int)].set(
-                d.qfrc_constraint[jnp.asarray([iv for _, _, iv in lay.translation], int)].astype(dtype))
-                if lay.translation else jnp.zeros((dim,), dtype) for lay in self.layouts])
-
-        def parts_of(d):         # (R, P, D) each part's contact force on each body, (R, P) its size
-            f = self.part_forces(d, dtype)
-            return f, jnp.sqrt(jnp.sum(f * f, axis=-1))
+        def parts_of(d):         # (R, P, D) each part's contact force on each body, (R, P) its size,
+            f = self.part_forces(d, dtype)         # (R, D) the body's total, (R,) its size
+            total = jnp.sum(f, axis=1)
+            return f, jnp.sqrt(jnp.sum(f * f, axis=-1)), total, jnp.sqrt(jnp.sum(total * total, axis=-1))
 
         ids = jnp.asarray([t for _, _, t in self.moorings], int)
 
@@ -234,16 +233,13 @@ class RigidBodies:
         n = substeps(self.scene)
         if n == 1:
             d = engine_step(self.mjx_model, d)
-            contact = contact_of(d)
-            size = jnp.sqrt(jnp.sum(contact * contact, axis=1))
-            part, part_size = parts_of(d)
+            part, part_size, contact, size = parts_of(d)
             tension = peak_tension = tension_of(d)
         else:         # the water's force held over the substeps; the contact force their mean, its peak their largest
             def sub(c, _):
                 d = engine_step(self.mjx_model, c)
-                f = contact_of(d)
-                return d, (f, jnp.sqrt(jnp.sum(f * f, axis=1)), *parts_of(d), tension_of(d))
-            d, (forces, sizes, parts, part_sizes, tensions) = jax.lax.scan(sub, d, None, length=n)
+                return d, (*parts_of(d), tension_of(d))
+            d, (parts, part_sizes, forces, sizes, tensions) = jax.lax.scan(sub, d, None, length=n)
             contact, size = jnp.mean(forces, axis=0), jnp.max(sizes, axis=0)
             part, part_size = jnp.mean(parts, axis=0), jnp.max(part_sizes, axis=0)
             tension, peak_tension = jnp.mean(tensions, axis=0), jnp.max(tensions, axis=0)
@@ -287,24 +283,33 @@ class RigidBodies:
 
     def part_forces(self, d, dtype):
         """The contact force (R, P, D), N, on each body from each of :attr:`parts` in MJX's
-        data ``d`` after a step: J^T f over the constraint rows of the contacts that touch the
-        part, along the body's free translations (they sum over the parts to its
-        ``contact_force``)."""
+        data ``d`` after a step, from each contact's own force: MuJoCo's pyramid decoded
+        (normal sum f, tangent i mu_i (f_2i - f_2i+1), as ``mj_contactForce``) in the contact
+        frame, turned to world axes, on geom2 and its opposite on geom1; every direction,
+        whatever the body's free degrees of freedom (a hinged body's too)."""
         r, dim = len(self.layouts), self.scene.dim
-        rows = self.contact_rows
-        if not self.parts or rows is None or not (rows >= 0).any():
+        dec = self.contact_decode
+        if not self.parts or dec is None:
             return jnp.zeros((r, len(self.parts), dim), dtype)
+        normal, plus, minus, pyramidal = dec
         impl = d._impl
-        g1, g2 = impl.contact.geom1, impl.contact.geom2
-        hit = jnp.stack([jnp.isin(g1, np.asarray(g)) | jnp.isin(g2, np.asarray(g)) for _, g in self.parts])
-        on_rows = jnp.where(jnp.asarray(rows >= 0)[None], hit[:, np.maximum(rows, 0)], False)     # (P, nefc)
-        q = (jnp.where(on_rows, impl.efc_force[None], 0.0) @ impl.efc_J).astype(dtype)           # (P, nv)
-        out = jnp.zeros((r, len(self.parts), dim), dtype)
-        others = jnp.asarray([[name != lay.name for name, _ in self.parts] for lay in self.layouts])  # not itself
-        for k, lay in enumerate(self.layouts):
-            for ax, _, iv in lay.translation:
-                out = out.at[k, :, ax].set(jnp.where(others[k], q[:, iv], 0.0))
-        return out
+        con = impl.contact
+        f = jnp.concatenate([impl.efc_force, jnp.zeros((1,), impl.efc_force.dtype)])     # the pad row: 0
+        fn = jnp.sum(f[normal], axis=1)                                                  # (C,)
+        ft = f[plus] - f[minus]                                                          # (C, 2)
+        if pyramidal:
+            ft = ft * con.friction[:, :2]
+        local = jnp.concatenate([fn[:, None], ft], axis=1)                              # (C, 3)
+        world = jnp.einsum("ck,ckj->cj", local, con.frame)                              # (C, 3) on geom2
+        g1, g2 = con.geom1, con.geom2
+        on1 = jnp.stack([jnp.isin(g1, np.asarray(g)) for _, g in self.parts]).astype(world.dtype)   # (P, C)
+        on2 = jnp.stack([jnp.isin(g2, np.asarray(g)) for _, g in self.parts]).astype(world.dtype)
+        index = {name: j for j, (name, _) in enumerate(self.parts)}
+        own = np.asarray([index[lay.name] for lay in self.layouts])
+        # on body k from part p: the contacts with k's geom2 and p's geom1, less those the other way
+        w = on2[own][:, None, :] * on1[None] - on1[own][:, None, :] * on2[None]         # (R, P, C)
+        out = jnp.einsum("rpc,cj->rpj", w, world)
+        return (out[..., jnp.asarray([0, 2])] if dim == 2 else out).astype(dtype)
 
     # ------------------------------------------------------------ outputs
     def frame_record(self, bodies: dict) -> dict:
@@ -420,10 +425,21 @@ def rigid_bodies_for(scene) -> RigidBodies | None:
     mjx_model = mjx.put_model(model)
     data0 = mjx.make_data(mjx_model)
     contact = data0._impl.contact
-    rows = np.full(int(data0._impl.efc_force.shape[0]), -1, int)
-    for c, (start, condim) in enumerate(zip(np.asarray(contact.efc_address), np.asarray(contact.dim))):
-        n_rows = 1 if condim == 1 else (2 * (condim - 1) if model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL else condim)
-        rows[start:start + n_rows] = c
+    nefc = int(data0._impl.efc_force.shape[0])
+    pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    dims = np.asarray(contact.dim)
+    ncon, width = len(dims), max([2 * (int(c) - 1) if pyramidal else 1 for c in dims] + [1])
+    normal, plus, minus = np.full((ncon, width), nefc), np.full((ncon, 2), nefc), np.full((ncon, 2), nefc)
+    for c, (start, condim) in enumerate(zip(np.asarray(contact.efc_address), dims)):
+        n_rows = 2 * (condim - 1)
+        if condim == 1 or not pyramidal:
+            normal[c, 0] = start
+            if condim >= 3:
+                plus[c] = (start + 1, start + 2)
+        else:
+            normal[c, :n_rows] = np.arange(start, start + n_rows)
+            plus[c], minus[c] = (start, start + 2), (start + 1, start + 3)
+    decode = (normal, plus, minus, pyramidal) if ncon else None
     return RigidBodies(scene=scene, model=model, mjx_model=mjx_model, data0=data0,
                        layouts=tuple(layouts), untouched=tuple(untouched), moorings=moorings,
-                       parts=parts, contact_rows=rows)
+                       parts=parts, contact_decode=decode)

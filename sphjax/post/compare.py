@@ -65,22 +65,34 @@ def member_measures(scene, result, shore: str) -> dict:
 #: of a time means nothing)
 BODY_MEASURES = ("peak_contact_force", "peak_fluid_force", "final_x", "displacement")
 
+#: a body's peak contact force from one part (a domain face, a solid, a coast, another body):
+#: ``body:<name>:peak_contact_force_from_<part>``; in the table after the body's total, where
+#: it is not zero in every member
+FROM = "peak_contact_force_from_"
+
 
 def body_measures(scene, frames) -> dict:
     """Each rigid body's outcome (the bodies effect): the largest contact force over every
-    step (on the solids, the other bodies and the domain's faces) and its time, the largest
-    force of the water on it (frames), where it ended along x (landward +x: where it
-    stranded) and its net displacement (first frame to last); {} for a scene without bodies."""
+    step (on the solids, the other bodies and the domain's faces) and its time, the same
+    peak from each part it can touch (``peak_contact_force_from_<part>``: a face, a solid, a
+    coast, another body), the largest force of the water on it (frames), where it ended
+    along x (landward +x: where it stranded) and its net displacement (first frame to last);
+    {} for a scene without bodies."""
     if "body_origin" not in frames:
         return {}
     x = np.asarray(frames["body_origin"], float)               # (T, R, D)
     f = np.asarray(frames["body_force"], float)
+    by_part = "body_peak_part_contact_force" in frames
+    if by_part:
+        from sphjax.bodies.mjcf import contact_parts
+        parts, peaks = contact_parts(scene), np.asarray(frames["body_peak_part_contact_force"], float)[-1]
     out = {}
     for k, body in enumerate(scene.config.bodies):
         key = f"body:{body.name}:"
-        if body.hinge is None:          # a hinged body's contact force is not recorded (a torque)
-            out[key + "peak_contact_force"] = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
-            out[key + "peak_contact_force_time"] = float(np.asarray(frames["body_peak_contact_time"])[-1, k])
+        out[key + "peak_contact_force"] = float(np.asarray(frames["body_peak_contact_force"])[-1, k])
+        out[key + "peak_contact_force_time"] = float(np.asarray(frames["body_peak_contact_time"])[-1, k])
+        if by_part:
+            out.update({f"{key}{FROM}{part}": float(peaks[k, j]) for j, part in enumerate(parts) if part != body.name})
         out[key + "peak_fluid_force"] = float(np.linalg.norm(f[:, k], axis=1).max())
         out[key + "final_x"] = float(x[-1, k, 0])
         out[key + "displacement"] = float(np.linalg.norm(x[-1, k] - x[0, k]))
@@ -100,6 +112,8 @@ def describe(key: str, dim: int) -> tuple[str, str]:
         return what
     if key.startswith("body:"):
         name, m = key[len("body:"):].rsplit(":", 1)
+        if m.startswith(FROM):
+            return f"peak contact force of body {name} from {m[len(FROM):]}", f"N{per}"
         return {"peak_contact_force": (f"peak contact force of body {name} (solids, bodies, domain)", f"N{per}"),
                 "peak_contact_force_time": (f"time of the peak contact force of body {name}", "s"),
                 "peak_fluid_force": (f"peak force of the water on body {name}", f"N{per}"),
@@ -200,6 +214,11 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
              + [k for k in keys if not k.startswith(f"{shore}:") and not k.startswith("body:") and ":" in k
                 and k.split(":")[1] in HEADLINE]
              + [k for m in BODY_MEASURES for k in keys if k.startswith("body:") and k.endswith(f":{m}")])
+    # each body's contact force by part, after its total, where some member touched the part
+    touched = [k for k in keys if k.startswith("body:") and k.rsplit(":", 1)[1].startswith(FROM)
+               and any(m[k] != 0.0 for lab in labels for m in members[lab])]
+    at = next((i for i, k in enumerate(order) if k.endswith(":peak_contact_force")), len(order))
+    order[at + 1:at + 1] = touched
     rows = []
     n_a, n_b = len(members[a_lab]), len(members[b_lab])
     for k in order:
@@ -222,12 +241,16 @@ def report(structure: str, labels: tuple, members: dict, dim: int, shore: str) -
                      f"{r['p']:>8.2g}")
     lines.append("(mean ± standard deviation over the members; change = with / without - 1 ± its standard error "
                  f"(positions: with - without); p: Welch's t-test, significant below {SIGNIFICANCE:g})")
-    only = [k for k in members[a_lab][0] if k.startswith(f"{structure}:")]
-    if only:
+    only = [k for k in members[a_lab][0] if k.startswith(f"{structure}:")
+            and k.split(":")[1] in ("dynamic_impulse", "peak_dynamic_force", "peak_pressure")]
+    hits = [k for k in members[a_lab][0] if k.startswith("body:") and k.endswith(f":{FROM}{structure}")]
+    if only or hits:
         lines.append(f"loads on the {structure} itself (with it only): " + "; ".join(
-            f"{describe(k, dim)[0].replace(' on ' + structure, '')} {np.mean([m[k] for m in members[a_lab]]):.4g} "
-            f"{describe(k, dim)[1]}" for k in only if k.split(":")[1] in ("dynamic_impulse", "peak_dynamic_force",
-                                                                         "peak_pressure")))
+            [f"{describe(k, dim)[0].replace(' on ' + structure, '')} {np.mean([m[k] for m in members[a_lab]]):.4g} "
+             f"{describe(k, dim)[1]}" for k in only]
+            + [f"peak contact force of body {k.split(':')[1]} on it "
+               f"{pm(np.mean(v := [m[k] for m in members[a_lab]]), np.std(v, ddof=1) if len(v) > 1 else np.nan)} "
+               f"{describe(k, dim)[1]}" for k in hits]))
     lines.append("")
     lines += [r["sentence"] for r in [r for r in rows if not r["key"].startswith("body:")][:6]]
     lines += [r["sentence"] for r in rows if r["key"].startswith("body:")
