@@ -441,12 +441,14 @@ def test_bodies_in_3d_come_to_rest_on_the_floor_and_on_a_block(meshes):
     assert abs(float(poses["cone"]["origin"][2]) - 0.02) < 1e-3   # on its base: h / 4
     assert float(np.asarray(poses["cone"]["rotation"])[2, 2]) > 0.999
     assert float(jnp.linalg.norm(crate["velocity"])) < 1e-2 and float(jnp.linalg.norm(log["velocity"])) < 1e-2
-    # each carried by what it rests on (the substeps' mean force): its weight, within 0.5 %
+    # each carried by what it rests on (the substeps' mean force): its weight, within 1e-5
+    # (measured 2026-12-24: 1 + 6.7e-8 crate, 1 + 1.6e-9 log, 1 + 8.9e-8 cone; sideways < 5e-9)
     parts, by = [name for name, _ in bodies.parts], np.asarray(state["part_contact_force"])
     for k, part in enumerate(("domain.lower.2", "block", "domain.lower.2")):
         weight = np.zeros(3)
         weight[2] = 9.81 * bodies.masses()[k]
-        np.testing.assert_allclose(by[k, parts.index(part)], weight, atol=5e-3 * weight[2])
+        print(f"{bodies.names[k]} on {part}: force / m g", (by[k, parts.index(part)] / weight[2]).tolist())
+        np.testing.assert_allclose(by[k, parts.index(part)], weight, atol=1e-5 * weight[2])
         np.testing.assert_allclose(np.delete(by[k], parts.index(part), axis=0), 0.0, atol=1e-6 * weight[2])
     # the hinged gate (pivot at its bottom edge, its centre 0.15 m out) rests its last 5 cm on
     # the block: the block holds it up with m g 0.15 / x, x the lever of the contact's centre,

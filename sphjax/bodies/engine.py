@@ -83,8 +83,8 @@ class RigidBodies:
       parts: (name, MuJoCo geom ids) of what the contact forces are booked against
         (:func:`sphjax.bodies.mjcf.contact_parts`); contact_decode: for each of MJX's
         contacts, the constraint rows of its normal force (padded with the row count, which
-        reads 0) and of its two tangential ones (plus and minus), and whether the friction
-        cone is MuJoCo's pyramid (:meth:`part_forces`).
+        reads 0) and of its two tangential ones (plus and minus) in MuJoCo's pyramidal
+        friction cone, the only cone the build accepts (:meth:`part_forces`).
     """
 
     scene: object
@@ -291,14 +291,12 @@ class RigidBodies:
         dec = self.contact_decode
         if not self.parts or dec is None:
             return jnp.zeros((r, len(self.parts), dim), dtype)
-        normal, plus, minus, pyramidal = dec
+        normal, plus, minus = dec
         impl = d._impl
         con = impl.contact
         f = jnp.concatenate([impl.efc_force, jnp.zeros((1,), impl.efc_force.dtype)])     # the pad row: 0
         fn = jnp.sum(f[normal], axis=1)                                                  # (C,)
-        ft = f[plus] - f[minus]                                                          # (C, 2)
-        if pyramidal:
-            ft = ft * con.friction[:, :2]
+        ft = (f[plus] - f[minus]) * con.friction[:, :2]                                  # (C, 2)
         local = jnp.concatenate([fn[:, None], ft], axis=1)                              # (C, 3)
         world = jnp.einsum("ck,ckj->cj", local, con.frame)                              # (C, 3) on geom2
         g1, g2 = con.geom1, con.geom2
@@ -426,20 +424,21 @@ def rigid_bodies_for(scene) -> RigidBodies | None:
     data0 = mjx.make_data(mjx_model)
     contact = data0._impl.contact
     nefc = int(data0._impl.efc_force.shape[0])
-    pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    if model.opt.cone != mujoco.mjtCone.mjCONE_PYRAMIDAL:
+        # the part forces decode the pyramid's rows (RigidBodies.part_forces); the MJCF writer
+        # keeps MuJoCo's default cone, so this guards a change to it
+        raise ValueError("bodies: the contact forces by part decode MuJoCo's pyramidal friction cone only; "
+                         "the model's option cone is elliptic")
     dims = np.asarray(contact.dim)
-    ncon, width = len(dims), max([2 * (int(c) - 1) if pyramidal else 1 for c in dims] + [1])
+    ncon, width = len(dims), max([2 * (int(c) - 1) for c in dims] + [1])
     normal, plus, minus = np.full((ncon, width), nefc), np.full((ncon, 2), nefc), np.full((ncon, 2), nefc)
     for c, (start, condim) in enumerate(zip(np.asarray(contact.efc_address), dims)):
-        n_rows = 2 * (condim - 1)
-        if condim == 1 or not pyramidal:
+        if condim == 1:
             normal[c, 0] = start
-            if condim >= 3:
-                plus[c] = (start + 1, start + 2)
         else:
-            normal[c, :n_rows] = np.arange(start, start + n_rows)
+            normal[c, :2 * (condim - 1)] = np.arange(start, start + 2 * (condim - 1))
             plus[c], minus[c] = (start, start + 2), (start + 1, start + 3)
-    decode = (normal, plus, minus, pyramidal) if ncon else None
+    decode = (normal, plus, minus) if ncon else None
     return RigidBodies(scene=scene, model=model, mjx_model=mjx_model, data0=data0,
                        layouts=tuple(layouts), untouched=tuple(untouched), moorings=moorings,
                        parts=parts, contact_decode=decode)

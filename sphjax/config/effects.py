@@ -151,12 +151,20 @@ class Impulse(Model):
 class Settle(Model):
     """Damped settling of the still water before a run (the ``settle`` section): the scene's
     fill with its water at rest (solitary waves flattened, no wavemaker) is run for ``time``
-    s with its velocities zeroed every ``interval`` s, so that the particles pack to the bed
-    and walls; the wave is then laid over the settled water (its crest particles from the
-    lattice, its pressure added).  The result is cached (``~/.cache/sphjax/settled``).
-    ``time: 0`` (the default): no settling."""
+    s so that the particles pack to the bed and walls; the wave is then laid over the settled
+    water (its crest particles from the lattice, its pressure added).  For the first
+    ``quench`` s the velocities are zeroed every ``interval`` s (this takes out the lattice's
+    start-up burst against the bed); for the rest they are damped at ``damping`` 1/s, by
+    default twice the angular frequency of the basin's gravest seiche, 2 pi sqrt(g d) / L
+    (d the deepest still water, L the water's horizontal extent), which damps that seiche
+    critically: quenching alone is so overdamped that a level tilted by the start-up relaxes
+    over minutes (docs/main-job.md).  Take ``time`` >= 10 / damping.  The result is cached
+    (``~/.cache/sphjax/settled``).  ``time: 0`` (the default): no settling."""
     time: float = Field(0.0, ge=0, le=100.0, description="settling time, s (0: none)")
-    interval: float = Field(0.01, gt=0, description="time between velocity quenches, s")
+    interval: float = Field(0.01, gt=0, description="time between velocity quenches and damping updates, s")
+    quench: Optional[float] = Field(None, ge=0, description="time of velocity quenching at the start, s (default: time / 10)")
+    damping: Optional[float] = Field(None, ge=0, description=(
+        "velocity damping after the quench, 1/s (default: 2 pi sqrt(g d) / L, the gravest seiche's critical damping)"))
     cache: bool = Field(True, description="keep the settled fill in ~/.cache/sphjax/settled")
 
 
