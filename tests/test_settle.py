@@ -25,16 +25,30 @@ def _bumpy_bed(tmp_path):
     return path
 
 
-def _config(tmp_path, settle_time, **settle):
+def _bumpy_raster(tmp_path):
+    """A 3D bed as a raster, elevation(y, x): bumps of 1.2 cm on a 2 cm shelf, then a 1:4 beach."""
+    import xarray as xr
+    x, y = np.linspace(0.0, 0.55, 56), np.linspace(0.0, 0.2, 21)
+    X, Y = np.meshgrid(x, y)
+    z = 0.02 + 0.012 * np.sin(2 * np.pi * X / 0.17) * np.cos(2 * np.pi * Y / 0.13)
+    z = np.where(X > 0.2, np.maximum(z, 0.02 + (X - 0.2) / 4), z)
+    path = tmp_path / "bed.nc"
+    xr.Dataset({"elevation": (("y", "x"), z)}, coords={"x": x, "y": y}).to_netcdf(path)
+    return path
+
+
+def _config(tmp_path, settle_time, dim=2, t_end=0.5, **settle):
+    coast = {"profile": str(_bumpy_bed(tmp_path))} if dim == 2 else {"raster": str(_bumpy_raster(tmp_path))}
     return parse_config({
-        "name": "bumpy_bed", "dim": 2, "coast": {"profile": str(_bumpy_bed(tmp_path))},
-        "fluid": [{"region": {"type": "water", "level": LEVEL}, "lattice": "square"}],
-        "particles": {"spacing": 0.01, "hdx": 1.3}, "eos": {"type": "tait", "gamma": 7.0, "max_speed": 1.3},
+        "name": f"bumpy_bed_{dim}d", "dim": dim, "coast": coast,
+        "fluid": [{"region": {"type": "water", "level": LEVEL}, "lattice": "square" if dim == 2 else "cubic"}],
+        "particles": {"spacing": 0.01 if dim == 2 else 0.02, "hdx": 1.3},
+        "eos": {"type": "tait", "gamma": 7.0, "max_speed": 1.3},
         "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls", "impulse"],
-        "gravity": [0.0, -9.81], "artificial_viscosity": {"alpha": 0.05},
+        "gravity": [0.0, -9.81] if dim == 2 else [0.0, 0.0, -9.81], "artificial_viscosity": {"alpha": 0.05},
         "impulse": {"history": True, "still_water": False},
         "settle": {"time": settle_time, "cache": False, **settle},
-        "solver": {"t_end": 0.5, "frame_interval": 0.01, "dt_factor": 0.3}})
+        "solver": {"t_end": t_end, "frame_interval": 0.01, "dt_factor": 0.3}})
 
 
 def _at_rest(conf):
@@ -47,7 +61,7 @@ def _at_rest(conf):
     speed = np.sqrt((np.asarray(res.frames["velocity"]) ** 2).sum(-1)).max()
     force = np.asarray(res.records["force_history"]).sum(axis=1)      # (steps, dim)
     weight = scene.mass * scene.initial_position.shape[0] * 9.81
-    load = -force[:, 1] / weight                    # the water's load on the walls, downward
+    load = -force[:, -1] / weight                   # the water's load on the walls, downward
     return speed / np.sqrt(9.81 * d), (float(load.min()), float(load.max()))
 
 
@@ -76,3 +90,20 @@ def test_damping_defaults_to_the_gravest_seiches_critical_damping(tmp_path):
     assert quench == pytest.approx(0.2)
     assert damping == pytest.approx(2 * np.pi * np.sqrt(9.81 * d) / L)
     assert damping_schedule(_config(tmp_path, 2.0, quench=0.5, damping=3.0), scene) == (0.5, 3.0)
+
+
+@pytest.mark.slow
+def test_settled_still_water_over_a_bumpy_raster_in_3d_loads_the_bed_with_its_weight(tmp_path):
+    """3D, at the coarse resolution a test affords (dx 0.02, d/dx 3): settled for 2 s, the
+    load on the bed stays within 5 % of the water's weight (the lattice as filled: up to
+    1.5x) and the peak speed falls to under a quarter of the unsettled fill's.  The 2 % of
+    sqrt(g d) is not met in 3D (7.4 % at d/dx 8, a few particles creeping where the bed's
+    bumps meet the beach; docs/main-job.md), so it is not asserted here.  Measured 2026-12-24:
+    as filled 40.9 %, load 0.645-1.163; settled 5.6 %, 0.974-1.027."""
+    raw_speed, raw_load = _at_rest(_config(tmp_path, 0.0, dim=3, t_end=0.3))
+    speed, load = _at_rest(_config(tmp_path, 2.0, dim=3, t_end=0.3))
+    print(f"3D as filled: peak {100 * raw_speed:.2f} % of sqrt(g d), load/weight {raw_load[0]:.3f}-{raw_load[1]:.3f}; "
+          f"settled: peak {100 * speed:.2f} %, load/weight {load[0]:.3f}-{load[1]:.3f}")
+    assert raw_load[1] > 1.1
+    assert 0.95 < load[0] and load[1] < 1.05
+    assert speed < 0.25 * raw_speed

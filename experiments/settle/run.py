@@ -4,13 +4,15 @@ rest (as a share of sqrt(g d)) and the walls' load along gravity against the wat
 Three fills of each scene are run at rest for ``--run`` s: the lattice as filled (no
 settling), the settling by velocity quenching alone (``settle: {quench: time}``, what
 sphjax did up to stop 36) and the default settling (a quench, then the critical damping of
-the gravest seiche: sphjax/settle.py).  Printed per fill: the largest speed over the run
-and where, the mean speed at the end, and the largest and smallest walls' load along
-gravity over the run divided by the water's weight (sampled every ``--sample`` s).
+the gravest seiche: sphjax/settle.py).  Printed per fill: the largest speed over the run,
+where and when, the 99th percentile of the speeds at that moment, the mean speed at the end,
+and the largest and smallest walls' load along gravity over the run divided by the water's
+weight (sampled every ``--sample`` s).
 
     python experiments/settle/run.py                       # 2D: bumpy bed and beach, dx 0.01
     python experiments/settle/run.py --dx 0.02 --settle 3
     python experiments/settle/run.py --dim 3 --dx 0.02      # a bumpy raster bed in 3D
+    python experiments/settle/run.py --scene breakwater_flume_2d --dx 0.01   # a bundled scene
 """
 from __future__ import annotations
 
@@ -82,7 +84,7 @@ def run_at_rest(conf, fill, t_run: float, sample: float):
     g = np.asarray(conf.gravity, float)
     down = g / np.linalg.norm(g)
     weight = float(np.asarray(state.mass).sum() * np.linalg.norm(g))
-    peak, where, loads = 0.0, None, []
+    peak, where, when, p99, loads = 0.0, None, 0.0, 0.0, []
     for _ in range(scene.n_frames):
         step = driver.advance(state, nbrs, records, 1)
         state, nbrs = step.state, step.nbrs
@@ -96,8 +98,9 @@ def run_at_rest(conf, fill, t_run: float, sample: float):
         sp = np.sqrt((v ** 2).sum(1))
         if sp.max() > peak:
             peak, where = float(sp.max()), np.asarray(state.position)[sp.argmax()].round(3).tolist()
+            when, p99 = float(state.time), float(np.percentile(sp, 99))
     c = np.sqrt(np.linalg.norm(g) * d)
-    return {"peak": peak / c, "where": where, "mean_end": float(sp.mean()) / c, "load_max": max(loads),
+    return {"peak": peak / c, "where": where, "when": when, "p99": p99 / c, "mean_end": float(sp.mean()) / c, "load_max": max(loads),
             "load_min": min(loads), "load_end": loads[-1], "n": int(scene.initial_position.shape[0]), "d": d}
 
 
@@ -109,13 +112,19 @@ def main(argv=None):
     ap.add_argument("--run", type=float, default=1.0, help="run at rest after it, s")
     ap.add_argument("--sample", type=float, default=0.005)
     ap.add_argument("--fills", default="lattice,quench,damped")
+    ap.add_argument("--scene", default=None, help="a bundled scene or config file instead of the bumpy bed")
     args = ap.parse_args(argv)
     from sphjax import enable_compilation_cache
     from sphjax.config import parse_config
     from sphjax.settle import damping_schedule, settle_still_water
     enable_compilation_cache()
     with tempfile.TemporaryDirectory() as tmp:
-        raw = scene_config(args.dim, args.dx, Path(tmp))
+        if args.scene:
+            from sphjax.config import load_config
+            raw = load_config(args.scene).model_dump(mode="json")
+            raw["particles"]["spacing"] = args.dx
+        else:
+            raw = scene_config(args.dim, args.dx, Path(tmp))
         print(f"# {raw['name']}, dx {args.dx} m, settle {args.settle} s, run at rest {args.run} s, "
               f"{time.strftime('%Y-%m-%d')}")
         for fill in args.fills.split(","):
@@ -133,7 +142,7 @@ def main(argv=None):
             conf = parse_config(raw)
             r = run_at_rest(conf, settled, args.run, args.sample)
             print(f"{fill:8s} ({note}; {r['n']} particles, d {r['d']:.3f} m): peak speed {100 * r['peak']:.2f} % of "
-                  f"sqrt(g d) at {r['where']}, mean at the end {100 * r['mean_end']:.2f} %; walls' load along g / "
+                  f"sqrt(g d) at {r['where']} m, t {r['when']:.3f} s (99th percentile then {100 * r['p99']:.2f} %), mean at the end {100 * r['mean_end']:.2f} %; walls' load along g / "
                   f"weight {r['load_min']:.3f}-{r['load_max']:.3f} (end {r['load_end']:.3f}); "
                   f"{time.perf_counter() - t0:.0f} s", flush=True)
 

@@ -158,7 +158,8 @@ class Settle(Model):
     default twice the angular frequency of the basin's gravest seiche, 2 pi sqrt(g d) / L
     (d the deepest still water, L the water's horizontal extent), which damps that seiche
     critically: quenching alone is so overdamped that a level tilted by the start-up relaxes
-    over minutes (docs/main-job.md).  Take ``time`` >= 10 / damping.  The result is cached
+    over minutes (docs/main-job.md).  Take ``time`` >= 30 / damping (about 2.5 periods of that
+    seiche).  The result is cached
     (``~/.cache/sphjax/settled``).  ``time: 0`` (the default): no settling."""
     time: float = Field(0.0, ge=0, le=100.0, description="settling time, s (0: none)")
     interval: float = Field(0.01, gt=0, description="time between velocity quenches and damping updates, s")
