@@ -91,7 +91,7 @@ def damping_schedule(conf, scene) -> tuple[float, float]:
     """(quench, damping): the quench phase's length, s, and the damping rate after it, 1/s
     (``settle.quench`` or time / 10; ``settle.damping`` or 2 pi sqrt(|g| d) / L, twice the
     gravest seiche's angular frequency pi sqrt(g d) / L of a basin of length L and depth d,
-    :func:`basin`)."""
+    :func:`basin`; without gravity, 1 / interval)."""
     s = conf.settle
     quench = s.time / 10 if s.quench is None else s.quench
     if s.damping is not None:
