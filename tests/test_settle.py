@@ -68,15 +68,16 @@ def _at_rest(conf):
 @pytest.mark.slow
 def test_settled_still_water_over_an_irregular_bed_stays_at_rest(tmp_path):
     """Settled for 2.5 s (quench 0.25 s, then the seiche's critical damping), the water
-    stays below 2 % of sqrt(g d) and loads the bed with its weight to within 5 %; the
-    lattice as filled does not (it slumps at 10 %+ and loads the bed up to 1.3x)."""
+    stays below 2 % of sqrt(g d) and loads the bed with its weight to within 2 % (the
+    criterion: 5 %); the lattice as filled does not (measured: it slumps at 28.5 % and loads
+    the bed with up to 1.84x its weight)."""
     raw_speed, raw_load = _at_rest(_config(tmp_path, 0.0))
     speed, load = _at_rest(_config(tmp_path, 2.5))
     print(f"as filled: peak {100 * raw_speed:.2f} % of sqrt(g d), load/weight {raw_load[0]:.3f}-{raw_load[1]:.3f}; "
           f"settled: peak {100 * speed:.2f} %, load/weight {load[0]:.3f}-{load[1]:.3f}")
     assert raw_speed > 0.1 and raw_load[1] > 1.1          # what settling is for
-    assert speed < 0.02
-    assert 0.95 < load[0] and load[1] < 1.05
+    assert speed < 0.02                                   # the criterion (measured 1.71 %)
+    assert 0.98 < load[0] and load[1] < 1.02              # criterion 1.05 (measured 0.994-1.010)
 
 
 def test_damping_defaults_to_the_gravest_seiches_critical_damping(tmp_path):
@@ -95,8 +96,8 @@ def test_damping_defaults_to_the_gravest_seiches_critical_damping(tmp_path):
 @pytest.mark.slow
 def test_settled_still_water_over_a_bumpy_raster_in_3d_loads_the_bed_with_its_weight(tmp_path):
     """3D, at the coarse resolution a test affords (dx 0.02, d/dx 3): settled for 2 s, the
-    load on the bed stays within 5 % of the water's weight (the lattice as filled: up to
-    1.5x) and the peak speed falls to under a quarter of the unsettled fill's.  The 2 % of
+    load on the bed stays within 4 % of the water's weight (the lattice as filled: up to
+    1.16x) and the peak speed falls to under a quarter of the unsettled fill's.  The 2 % of
     sqrt(g d) is not met in 3D (7.4 % at d/dx 8, a few particles creeping where the bed's
     bumps meet the beach; docs/main-job.md), so it is not asserted here.  Measured 2026-12-24:
     as filled 40.9 %, load 0.645-1.163; settled 5.6 %, 0.974-1.027."""
@@ -105,5 +106,5 @@ def test_settled_still_water_over_a_bumpy_raster_in_3d_loads_the_bed_with_its_we
     print(f"3D as filled: peak {100 * raw_speed:.2f} % of sqrt(g d), load/weight {raw_load[0]:.3f}-{raw_load[1]:.3f}; "
           f"settled: peak {100 * speed:.2f} %, load/weight {load[0]:.3f}-{load[1]:.3f}")
     assert raw_load[1] > 1.1
-    assert 0.95 < load[0] and load[1] < 1.05
+    assert 0.96 < load[0] and load[1] < 1.04              # criterion 1.05 (measured 0.974-1.027)
     assert speed < 0.25 * raw_speed
