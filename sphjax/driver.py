@@ -136,15 +136,17 @@ class Driver:
             self.compile_time += time.perf_counter() - t0
         return self._compiled[key]
 
-    def reallocate(self, state):
-        """A neighbour list 1.5x larger for ``state`` (the last good one)."""
+    def reallocate(self, state, overflowed=None):
+        """A neighbour list 1.5x larger for ``state`` (the last good one), with room near the
+        walls for as many particles as the list ``overflowed`` counted there."""
         if self.reallocations >= self.max_reallocations:
             raise NeighbourOverflow("neighbour list kept overflowing after re-allocation")
         self.reallocations += 1
         self.reallocated_at.append(float(state.time))
         self.capacity *= 1.5
         t0 = time.perf_counter()
-        nbrs = self.sim.neighbours.allocate(state.position, self.capacity, volume=self.sim.scene.volume)
+        counted = 0 if overflowed is None or overflowed.wall_count is None else int(overflowed.wall_count)
+        nbrs = self.sim.allocate(self.params, state, self.capacity, wall_count=counted)
         self.reallocation_time += time.perf_counter() - t0
         return nbrs
 
@@ -161,7 +163,7 @@ class Driver:
             if int(new_state.bad_status) == Status.NEIGHBOUR_OVERFLOW:
                 # only the list overflowed first: re-allocate and re-run from the last good state
                 self.overflow_time += wall
-                nbrs = self.reallocate(state)
+                nbrs = self.reallocate(state, new_nbrs)
                 continue
             return Step(new_state, new_nbrs, new_records, fr, wall, cpu, int(new_nbrs.rebuilds) - int(nbrs.rebuilds),
                         nbrs)

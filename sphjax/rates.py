@@ -25,17 +25,27 @@ from sphjax.effects.walls.tables import cut_fraction
 class WallTerms:
     """Every effect's wall terms, added up per body in effect order.
 
+    With ``index`` the terms were evaluated for the particles near some wall only (their
+    storage indices, (C,), padded with N); the totals are scattered back to all N particles,
+    every other particle's terms being zero.
+
     Attributes:
-      context: the :class:`WallContext` they were computed in.
-      acceleration: a per-body vector (a list of D PerBody), m/s^2, or None.
+      context: the :class:`WallContext` they were computed in (of the C particles with
+        ``index``).
+      acceleration: a per-body vector (a list of D PerBody), m/s^2, or None (of the C
+        particles with ``index``).
       density_rate: (N,) kg/m^3/s, or None.
-      by_effect: effect name -> what its ``wall`` hook returned besides the rates.
+      by_effect: effect name -> what its ``wall`` hook returned besides the rates (of the C
+        particles with ``index``).
+      index, n: the particles the terms are of ((C,) int32, or None: all N), and N.
     """
 
-    def __init__(self, context: WallContext, effects):
+    def __init__(self, context: WallContext, effects, index=None, n: int | None = None):
         self.context = context
+        self.index = index
+        self.n = context.velocity.shape[0] if n is None else n
         self.acceleration = None
-        self.density_rate = None
+        self._density_rate = None
         self.by_effect = {}
         for eff in effects:
             with jax.named_scope(f"effect.{eff.name}"):
@@ -45,21 +55,38 @@ class WallTerms:
                 self.acceleration = acc if self.acceleration is None else [a + b for a, b in
                                                                            zip(self.acceleration, acc)]
             if drho is not None:
-                self.density_rate = drho if self.density_rate is None else self.density_rate + drho
+                self._density_rate = drho if self._density_rate is None else self._density_rate + drho
             self.by_effect[eff.name] = out
+
+    def to_all(self, a):
+        """(C, ...) values of the terms' particles -> (N, ...), zero for every other particle."""
+        if self.index is None:
+            return a
+        return jnp.zeros((self.n,) + a.shape[1:], a.dtype).at[self.index].add(a, mode="drop")
+
+    def of_these(self, a):
+        """(N, ...) values -> (C, ...) of the terms' particles."""
+        if self.index is None:
+            return a
+        return a[jnp.minimum(self.index, self.n - 1)]
+
+    @property
+    def density_rate(self):
+        return None if self._density_rate is None else self.to_all(self._density_rate)
 
     def acceleration_total(self):
         """(N, D): each particle's wall acceleration, summed over the bodies."""
         if self.acceleration is None:
-            return jnp.zeros_like(self.context.velocity)
-        return vector_total(self.acceleration)
+            v = self.context.velocity
+            return jnp.zeros((self.n, v.shape[1]), v.dtype)
+        return self.to_all(vector_total(self.acceleration))
 
     def body_acceleration(self, bodies):
         """(N, R, D): the wall acceleration due to each of the bodies ``bodies``."""
         if self.acceleration is None:
             v = self.context.velocity
-            return jnp.zeros((v.shape[0], len(list(bodies)), v.shape[1]), v.dtype)
-        return vector_columns(self.acceleration, bodies)
+            return jnp.zeros((self.n, len(list(bodies)), v.shape[1]), v.dtype)
+        return self.to_all(vector_columns(self.acceleration, bodies))
 
 
 @dataclasses.dataclass
@@ -123,6 +150,19 @@ class RateModel:
         if walls is None or walls[0].shape[1] == 0:
             return None
         return WallContext(self.scene, params, fields, walls, self.wall_keys(), self.layout)
+
+    def near_walls(self, walls, size: int, margin: float = 0.0):
+        """The particles within ``cutoff + margin`` of some wall body: (index, count).
+
+        ``index`` (size,) int32 holds their storage indices in order, padded with N (the last
+        ones left out where ``count`` > ``size``).  Every wall term of a particle beyond the
+        cutoff of every wall is zero (the ghosts lie beyond its kernel support), which
+        tests/test_walls.py checks.
+        """
+        near = jnp.min(walls[0], axis=1) < self.scene.cutoff + margin
+        n = near.shape[0]
+        index = jnp.nonzero(near, size=size, fill_value=n)[0].astype(jnp.int32)
+        return index, jnp.sum(near)
 
     def wall_terms(self, params, fields, walls=None) -> WallTerms | None:
         """Every effect's wall terms at ``fields`` (position, velocity, density, pressure, mass),
@@ -193,8 +233,16 @@ class RateModel:
         fields = {"position": position, "velocity": velocity, "density": density, "pressure": pressure,
                   "mass": mass}
         with jax.named_scope("walls"):
-            wall_ctx = self.wall_context(params, fields, walls)
-            wall_terms = None if wall_ctx is None else WallTerms(wall_ctx, self.effects)
+            index = getattr(nbrs, "wall_index", None)
+            if walls is not None and walls[0].shape[1] and index is not None:
+                # the walls' terms of the particles near a wall only: every other one's are zero
+                take = jnp.minimum(index, n - 1)
+                near_fields = {k: v[take] for k, v in fields.items()}
+                wall_ctx = self.wall_context(params, near_fields, (walls[0][take], walls[1][take]))
+                wall_terms = WallTerms(wall_ctx, self.effects, index, n)
+            else:
+                wall_ctx = self.wall_context(params, fields, walls)
+                wall_terms = None if wall_ctx is None else WallTerms(wall_ctx, self.effects)
         pctx = ParticleContext(s, params, fields, wall_terms)
         with jax.named_scope("pairs"):
             contexts = self.pair_contexts(params, fields, nbrs)
@@ -233,7 +281,7 @@ class RateModel:
         for eff in self.effects:
             seen = {**reduced, **by_group.get(eff.name, {})}
             with jax.named_scope(f"effect.{eff.name}"):
-                for q, c in eff.after_pairs(pctx, seen, own[eff.name]).items():
+                for q, c in self._after_pairs(eff, pctx, seen, own[eff.name], wall_terms).items():
                     if q in particle_terms:
                         particle_terms[q].append(c)
                     elif q == "wall_acceleration":
@@ -249,3 +297,15 @@ class RateModel:
         aux = RatesAux(walls=walls, wall_terms=wall_terms,
                        wall_unsplit_acceleration=sum(unsplit) if unsplit else jnp.zeros_like(position), extra=extra)
         return acc, drho, density, pressure, aux
+
+    @staticmethod
+    def _after_pairs(eff, pctx, reduced, own, wall_terms):
+        """``eff.after_pairs``; where the wall terms are of the particles near a wall only and
+        the effect's wall hook returned by-products, it is evaluated for those particles (its
+        terms being wall terms, zero elsewhere) and scattered back to all N."""
+        if wall_terms is None or wall_terms.index is None or not wall_terms.by_effect.get(eff.name):
+            return eff.after_pairs(pctx, reduced, own)
+        wall_own = wall_terms.by_effect[eff.name]
+        near = {k: (v if k in wall_own else wall_terms.of_these(v)) for k, v in own.items()}
+        out = eff.after_pairs(pctx.of(wall_terms), {k: wall_terms.of_these(v) for k, v in reduced.items()}, near)
+        return {q: wall_terms.to_all(c) for q, c in out.items()}

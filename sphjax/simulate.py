@@ -8,6 +8,7 @@ scene only: ``step_fn(params, state, nbrs) -> (state, nbrs, record)``, ``frame_f
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import jax
 import jax.numpy as jnp
@@ -24,6 +25,13 @@ from sphjax.rates import RateModel
 from sphjax.scene import Scene
 from sphjax.state import ParticleState, Status, mark_status, permute
 from sphjax.xla import enable_dtype, jit
+
+# room for the particles near the walls over their count at allocation (a dam break's count
+# grows 2.5x as it spreads, and re-allocates once; a wave on a beach's 1.15x)
+WALL_HEADROOM = 1.5
+# with room for more than this share of the particles, the walls' terms are evaluated for all
+# (gathering and scattering them back costs more: the 2D beach, 53 %, stepped 0.88x as fast)
+CULL_MOST = 0.4
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -92,9 +100,71 @@ class Simulation:
         s = self.scene
         params = s.initial_params() if params is None else params
         state = self.initial_state()
-        nbrs = self.neighbours.allocate(state.position, capacity_factor, volume=s.volume)
+        nbrs = self.allocate(params, state, capacity_factor)
         state = self.jit(self.prime_fn)(params, state, nbrs)
         return params, state, nbrs
+
+    def allocate(self, params, state, capacity_factor=None, wall_count: int = 0) -> Neighbours:
+        """A neighbour list for ``state`` (:meth:`NeighbourSystem.allocate`), with room for the
+        particles near the walls (``wall_index``; :meth:`wall_room`), at least ``wall_count``
+        of them (the count an overflowed list recorded)."""
+        nbrs = self.neighbours.allocate(state.position, capacity_factor, volume=self.scene.volume)
+        room = self.wall_room(params, state, capacity_factor, wall_count)
+        if not room:
+            return nbrs
+        return self.jit(self._first_wall_index, static_argnums=3)(params, state, nbrs, room)
+
+    def _first_wall_index(self, params, state, nbrs, room: int):
+        params = self.with_bodies(self.at_time(params, state.time), state.bodies)
+        nbrs = nbrs.replace(wall_index=jnp.zeros(room, jnp.int32), wall_count=jnp.zeros((), jnp.int32))
+        return self.refresh_wall_index(params, state.position, nbrs, force=True)
+
+    def near_wall_count(self, params, state):
+        """How many particles are within the cutoff plus half the skin of some wall body at
+        ``state``, () int32."""
+        params = self.with_bodies(self.at_time(params, state.time), state.bodies)
+        return self.rates.near_walls(self.walls_fn(params, state.position), 1, 0.5 * self.neighbours.skin)[1]
+
+    def wall_room(self, params, state, capacity_factor=None, wall_count: int = 0) -> int:
+        """How many particles the walls' terms are evaluated for: WALL_HEADROOM x those near a
+        wall at ``state`` (:meth:`near_wall_count`, or ``wall_count`` if more) plus 2 % of N,
+        times ``capacity_factor`` over the config's (a re-allocation's growth); 0 (every
+        particle) without walls, with ``walls.cull: false`` or where that would be more than
+        CULL_MOST of them."""
+        s = self.scene
+        if not s.walls or not s.config.walls.cull:
+            return 0
+        grow = (capacity_factor or self.neighbours.capacity_factor) / self.neighbours.capacity_factor
+        count = max(int(self.jit(self.near_wall_count)(params, state)), int(wall_count))
+        room = int(math.ceil(WALL_HEADROOM * grow * count + 0.02 * s.n_particles)) + 8
+        return 0 if room >= CULL_MOST * s.n_particles else room
+
+    def refresh_wall_index(self, params, position, nbrs: Neighbours, force=False) -> Neighbours:
+        """``nbrs`` with its ``wall_index`` made again from ``position`` where ``force`` (at a
+        rebuild, which reorders the storage) or where a particle within the cutoff of a wall
+        is not in it (a wall moved); the index holds the particles within the cutoff plus half
+        the skin, so that between rebuilds (each particle moving under half the skin) a fixed
+        wall's particles stay in it.  More of them than it has room for flags ``overflow``
+        (the host re-allocates and re-runs)."""
+        if nbrs.wall_index is None:
+            return nbrs
+        walls = self.walls_fn(params, position)
+        n = position.shape[0]
+        index = nbrs.wall_index
+        near = jnp.min(walls[0], axis=1) < self.scene.cutoff
+        member = jnp.zeros(n, bool).at[index].set(True, mode="drop")
+        stale = jnp.any(near & ~member)
+        if not isinstance(force, bool):
+            stale = stale | force
+        elif force:
+            stale = jnp.ones((), bool)
+
+        def remake(_):
+            idx, count = self.rates.near_walls(walls, index.shape[0], 0.5 * self.neighbours.skin)
+            return idx, jnp.maximum(nbrs.wall_count, count.astype(jnp.int32))
+
+        index, count = jax.lax.cond(stale, remake, lambda _: (index, nbrs.wall_count), None)
+        return nbrs.replace(wall_index=index, wall_count=count, overflow=nbrs.overflow | (count > index.shape[0]))
 
     def init_records(self, dtype=None) -> dict:
         """The observers' zeroed running records, {name: record} (empty without observers)."""
@@ -102,8 +172,11 @@ class Simulation:
         return {obs.name: obs.init(self.scene.n_particles, dt) for obs in self.observers}
 
     def prime_fn(self, params, state, nbrs):
-        """Evaluate the rates at the initial state (so the first kick has them)."""
+        """Evaluate the rates at the initial state (so the first kick has them); the walls'
+        terms for every particle (the list's room near the walls may be too small for this
+        state: its first step then flags the overflow)."""
         params = self.with_bodies(self.at_time(params, state.time), state.bodies)
+        nbrs = nbrs.replace(wall_index=None)
         acc, drho, rho, _, aux = self.rates_fn(params, state.position, state.velocity, state.density,
                                                state.mass, nbrs, with_aux=True)
         if self.freeze_massless:
@@ -183,7 +256,9 @@ class Simulation:
             x, v_half = jnp.where(active, x, state.position), jnp.where(active, v_half, 0.0)
         # a rebuild of the neighbour list also permutes the particles into cell order
         with jax.named_scope("neighbours"):
+            rebuilds = nbrs.rebuilds
             mid, nbrs = self.neighbours.update(state.replace(position=x, velocity=v_half, density=rho_half), nbrs)
+            nbrs = self.refresh_wall_index(params, mid.position, nbrs, force=nbrs.rebuilds != rebuilds)
         x, v_half, rho_half = mid.position, mid.velocity, mid.density
         with jax.named_scope("integrate"):
             v_pred, rho_pred = predict(v_half, rho_half, mid.acceleration, mid.density_rate, dt, evolve)

@@ -118,3 +118,119 @@ def test_body_axis_layout_is_the_same_maths(variant):
     assert float(jnp.max(jnp.abs(w1 - w0))) <= 1e-12 * scale
     for l0, l1 in zip(jax.tree_util.tree_leaves(g0), jax.tree_util.tree_leaves(g1)):
         assert float(jnp.max(jnp.abs(l1 - l0))) <= 1e-10 * (float(jnp.max(jnp.abs(l0))) + 1e-30)
+
+
+def _rates_with_and_without_culling(raw, x_shift, v_shift):
+    """(culled, full, nbrs) of one scene: the rates, per-body wall accelerations, the unsplit wall
+    term and the gradients of a loss in the params and positions, evaluated once for the
+    particles near a wall only (``wall_index``) and once for all."""
+    scene = _scene(raw)
+    sim = sphjax.build(scene)
+    params, state, _ = sim.init()
+    x = state.position + jnp.asarray(x_shift)
+    v = state.velocity + jnp.asarray(v_shift)
+    st = state.replace(position=x)
+    culled = sim.allocate(params, st)
+    out = {}
+    for label, nbrs in (("culled", culled), ("full", culled.replace(wall_index=None))):
+        def loss(p, x):
+            acc, drho, _, _ = sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs)
+            return jnp.sum(acc * acc) + jnp.sum(drho)
+
+        def terms(p, x):
+            acc, drho, _, _, aux = sim.rates_fn(p, x, v, state.density * 1.01, state.mass, nbrs, with_aux=True)
+            return acc, drho, aux.wall_body_acceleration(range(len(scene.walls))), aux.wall_unsplit_acceleration
+
+        out[label] = (jax.jit(terms)(params, x), jax.jit(jax.grad(loss, argnums=(0, 1)))(params, x))
+    return out["culled"], out["full"], culled
+
+
+@pytest.mark.parametrize("variant", ["artificial, continuity with the stagnation share, impulse",
+                                     "laminar, no-slip, summation density"])
+def test_wall_terms_of_the_particles_near_a_wall_only_are_the_same_maths(variant):
+    """walls.cull (the default): the wall terms evaluated only for the particles within the
+    cutoff (plus half the skin) of some wall, scattered back, give the rates, per-body wall
+    accelerations, the unsplit wall term and the gradients of evaluating them for all, to
+    round-off in float64.  A box with a sphere in it; the fluid, in the box's lower left
+    corner, moves into the floor and the sphere, and its upper right part is far from every
+    wall."""
+    if variant.startswith("artificial"):
+        extra = {"effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
+                             "impulse"],
+                 "density": {"method": "continuity"}, "walls": {"stagnation_continuity": True},
+                 "impulse": {"parts": "all"}}
+    else:
+        extra = {"effects": ["gravity", "pressure", "viscosity.laminar", "walls"],
+                 "material": {"viscosity": 1e-3}, "walls": {"no_slip": True}, "density": {"method": "summation"}}
+    raw = {"name": "sphere", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.6, 0.4]},
+           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.3, 0.3]}}],
+           "solids": [{"name": "rock", "shape": {"type": "sphere", "center": [0.34, 0.1], "radius": 0.03}}],
+           "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
+           "solver": {"t_end": 0.01, "frame_interval": 0.01}, **extra}
+    (t1, g1), (t0, g0), nbrs = _rates_with_and_without_culling(raw, [0.0, 0.0], [0.5, -0.2])
+    n = t0[0].shape[0]
+    room = nbrs.wall_index.shape[0]
+    near = int(jnp.sum(nbrs.wall_index < n))
+    assert 0 < near < room < 0.4 * n          # most particles are far from every wall
+    scales = [float(jnp.max(jnp.abs(b))) for b in t0]
+    assert scales[0] > 1.0 and scales[2] > 1.0       # the density rate is 0 with summation density
+    for a, b, scale in zip(t1, t0, scales):
+        assert float(jnp.max(jnp.abs(a - b))) <= 1e-12 * scale
+    for l1, l0 in zip(jax.tree_util.tree_leaves(g1), jax.tree_util.tree_leaves(g0)):
+        assert float(jnp.max(jnp.abs(l1 - l0))) <= 1e-10 * (float(jnp.max(jnp.abs(l0))) + 1e-30)
+
+
+def test_a_particle_beyond_every_walls_cutoff_has_no_wall_terms():
+    """What culling rests on: the wall terms of every effect, evaluated for all particles, are
+    exactly zero beyond the cutoff of every wall (and not zero within it)."""
+    raw = {"name": "sphere", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.6, 0.4]},
+           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.25, 0.3]}}],
+           "solids": [{"name": "rock", "shape": {"type": "sphere", "center": [0.30, 0.1], "radius": 0.03}}],
+           "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
+           "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
+           "walls": {"stagnation_continuity": True},
+           "solver": {"t_end": 0.01, "frame_interval": 0.01}}
+    scene = _scene(raw)
+    sim = sphjax.build(scene)
+    params, state, _ = sim.init()
+    x, v = state.position + jnp.asarray([0.02, 0.0]), state.velocity + jnp.asarray([0.5, -0.2])
+    fields = {"position": x, "velocity": v, "density": state.density * 1.01,
+              "pressure": scene.eos.pressure(state.density * 1.01), "mass": state.mass}
+    terms = sim.wall_terms(params, fields)
+    d, _ = sim.walls_fn(params, x)
+    far = np.asarray(jnp.min(d, axis=1) >= scene.cutoff)
+    assert 0.2 < far.mean() < 0.9
+    acc, drho = np.asarray(terms.acceleration_total()), np.asarray(terms.density_rate)
+    gain = terms.by_effect["pressure"]["wall_gain"]
+    assert np.all(acc[far] == 0) and np.all(drho[far] == 0)
+    assert all(np.all(np.asarray(gain[i][k])[far] == 0) for i in range(2) for k in range(2))
+    assert np.abs(acc[~far]).max() > 1.0
+
+
+def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchanged(monkeypatch):
+    """A dam break's front spreads over the floor and climbs the far wall, so more particles
+    come near a wall than the room made at the start holds (here no head-room, and culled
+    however small the scene): the driver re-allocates and re-runs, and the run equals one that
+    evaluates the wall terms for every particle."""
+    import sphjax.simulate
+    monkeypatch.setattr(sphjax.simulate, "WALL_HEADROOM", 1.0)
+    monkeypatch.setattr(sphjax.simulate, "CULL_MOST", 1.0)
+    raw = {"name": "dam", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.4, 0.2]},
+           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.1, 0.15]}}],
+           "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
+           "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
+           "solver": {"t_end": 0.3, "frame_interval": 0.05}}
+    out = {}
+    for cull in (True, False):
+        raw["walls"] = {"cull": cull}
+        out[cull] = sphjax.run(_scene(raw), still_water=None)
+    culled, full = out[True], out[False]
+    scene = culled.scene
+    sim = sphjax.build(scene)
+    params, state, nbrs = sim.init()
+    room = nbrs.wall_index.shape[0]
+    last = state.replace(position=jnp.asarray(culled.frames["position"][-1]))     # (a count: any order)
+    assert int(sim.near_wall_count(params, last)) > room        # the front outgrew the first room
+    assert culled.error is None and culled.stats["reallocations"] >= 1
+    x1, x0 = np.asarray(culled.frames["position"]), np.asarray(full.frames["position"])
+    assert x1.shape == x0.shape and np.abs(x1 - x0).max() < 1e-9

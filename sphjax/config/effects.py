@@ -83,9 +83,16 @@ class Walls(Model):
     in a stagnation flow (:func:`sphjax.effects.density.stagnation_rate`); it removes a
     first-layer pressure excess in impacts (the Buchner particle probe's plateau 0.75 ->
     0.52-0.55 for 0.54) that the wall load, and so the impulse record, does not have, and
-    costs one more pair sum (docs/walls.md).  ``body_axis``: the layout of the wall terms."""
+    costs one more pair sum (docs/walls.md).  ``body_axis``: the layout of the wall terms.
+    ``cull``: evaluate the wall terms only for the particles within the cutoff of some wall
+    (the same results: every other particle's terms are zero)."""
     no_slip: bool = False
     stagnation_continuity: bool = False
+    cull: bool = Field(True, description=(
+        "evaluate the wall terms only for the particles within the cutoff (plus half the skin) of "
+        "some wall, listed at each neighbour rebuild in room for 1.5x their count at allocation "
+        "plus 2 % of N (more flags a neighbour overflow, and the run is re-allocated; room for "
+        "more than 40 % of N: all particles, as with false)"))
     body_axis: Optional[bool] = Field(None, description=(
         "hold the per-body wall terms as (B, N) arrays instead of one (N,) array per body: the "
         "same maths (float64 rollouts and gradients agree to 1e-12), reverse mode faster and the "

@@ -13,7 +13,10 @@ The hooks (every one optional; the defaults contribute nothing):
 * ``after_pairs(ctx: ParticleContext, reduced, own)`` -> {quantity: (N, ...)}: terms that are a
   per-particle map of reduced pair sums (``reduced``: this effect's own pair sums of the
   quantities in ``own_reduced``, and every by-product quantity summed over all effects;
-  ``own``: what this effect's ``particle`` and ``wall`` returned besides rates);
+  ``own``: what this effect's ``particle`` and ``wall`` returned besides rates).  The wall
+  terms are evaluated for the particles within the cutoff of some wall only (every other
+  particle's are zero); an effect whose ``wall`` returned by-products has its
+  ``after_pairs`` evaluated for those particles too, so its terms there must be wall terms;
 * ``kinematics(time)`` -> {wall name: state}: the state of walls the effect moves, at ``time``
   (``Params.moving``);
 * ``constrain(scene, params, position, velocity, walls_fn)`` -> (position, velocity): a
@@ -175,6 +178,11 @@ class ParticleContext:
     @property
     def mass(self):
         return self.fields["mass"]
+
+    def of(self, wall_terms) -> "ParticleContext":
+        """This context for the particles the wall terms ``wall_terms`` were evaluated for
+        (those near a wall, :meth:`sphjax.rates.WallTerms.of_these`), without ``walls``."""
+        return ParticleContext(self.scene, self.params, {k: wall_terms.of_these(v) for k, v in self.fields.items()})
 
 
 @dataclasses.dataclass(frozen=True)

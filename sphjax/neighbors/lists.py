@@ -36,6 +36,12 @@ class Neighbours:
         ``i``, ``j``, ``mask`` all (P,) (e.g. :func:`pairs_all`); the spill list is then
         ignored.
       candidate_capacity: static C, candidate slots per particle.
+      wall_index: (W,) int32, the particles the walls' terms are evaluated for, in storage
+        order, padded with N (every other particle is beyond the cutoff of every wall, so its
+        wall terms are zero); None: every particle.  Kept by the step
+        (:meth:`sphjax.simulate.Simulation.refresh_wall_index`).
+      wall_count: () int32, most particles near a wall at any making of ``wall_index`` since
+        allocation (may exceed W on overflow; a re-allocation makes room for it); None with it.
     """
 
     j: jax.Array
@@ -51,6 +57,8 @@ class Neighbours:
     overflow: jax.Array
     rebuilds: jax.Array
     i: jax.Array | None = None
+    wall_index: jax.Array | None = None
+    wall_count: jax.Array | None = None
     candidate_capacity: int = 0
 
     def replace(self, **kw) -> "Neighbours":
@@ -74,7 +82,8 @@ class Neighbours:
 jax.tree_util.register_dataclass(
     Neighbours,
     data_fields=["j", "mask", "spill_i", "spill_j", "spill_mask", "reference_position", "n_pairs",
-                 "n_spill", "max_candidates", "max_partners", "overflow", "rebuilds", "i"],
+                 "n_spill", "max_candidates", "max_partners", "overflow", "rebuilds", "i", "wall_index",
+                 "wall_count"],
     meta_fields=["candidate_capacity"])
 
 

@@ -30,6 +30,9 @@ def test_overflow_mid_run_recovers_with_identical_trajectory():
                       "initial": {"type": "rest", "velocity": [-1.0, 0.0]}}],
            "particles": {"spacing": 0.005}, "eos": {"max_speed": 2.0, "allow_tension": True},
            "effects": ["pressure", "viscosity.artificial", "walls"],
+           # the neighbour list's own overflow: the blocks start beyond every wall's cutoff, so
+           # the room near the walls would overflow too (tests/test_walls.py re-allocates that)
+           "walls": {"cull": False},
            "solver": {"t_end": 0.04, "frame_interval": 0.005, "chunk_frames": 1}}
     scene = sphjax.build_scene(sphjax.parse_config(raw))
     tight = sphjax.run(scene, capacity_factor=1.0)
