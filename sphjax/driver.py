@@ -138,12 +138,15 @@ class Driver:
 
     def reallocate(self, state, overflowed=None):
         """A neighbour list 1.5x larger for ``state`` (the last good one), with room near the
-        walls for as many particles as the list ``overflowed`` counted there."""
+        walls for as many particles as the list ``overflowed`` counted there; where only that
+        room overflowed, the pairs' buffers keep their size (should they have overflowed too,
+        the re-run says so, and the next re-allocation grows them)."""
         if self.reallocations >= self.max_reallocations:
             raise NeighbourOverflow("neighbour list kept overflowing after re-allocation")
         self.reallocations += 1
         self.reallocated_at.append(float(state.time))
-        self.capacity *= 1.5
+        if overflowed is None or not overflowed.wall_overflow:
+            self.capacity *= 1.5
         t0 = time.perf_counter()
         counted = 0 if overflowed is None or overflowed.wall_count is None else int(overflowed.wall_count)
         nbrs = self.sim.allocate(self.params, state, self.capacity, wall_count=counted)

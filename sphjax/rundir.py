@@ -137,6 +137,7 @@ class RunFolder:
         leaves = jax.tree.leaves((state, nbrs, records))
         atomic_savez(self.path / "checkpoint.npz", done=np.asarray(done), capacity=np.asarray(capacity),
                      candidate_capacity=np.asarray(nbrs.candidate_capacity),
+                     culled=np.asarray(nbrs.wall_index is not None),
                      **{f"leaf_{k:04d}": np.asarray(a) for k, a in enumerate(leaves)})
         return True
 
@@ -153,7 +154,10 @@ class RunFolder:
         with np.load(self.path / "checkpoint.npz") as z:
             leaves = [z[f"leaf_{k:04d}"] for k in range(len([n for n in z.files if n.startswith("leaf_")]))]
             done, capacity, cap_c = int(z["done"]), float(z["capacity"]), int(z["candidate_capacity"])
-        nbrs = nbrs.replace(candidate_capacity=cap_c)
+            culled = bool(z["culled"]) if "culled" in z.files else False
+        # the saved list's wall index (a re-allocation may have made or dropped it): its leaves
+        nbrs = nbrs.replace(candidate_capacity=cap_c, wall_index=jnp.zeros(1, jnp.int32) if culled else None,
+                            wall_count=jnp.zeros((), jnp.int32) if culled else None)
         treedef = jax.tree.structure((state, nbrs, records))
         state, nbrs, records = jax.tree.unflatten(treedef, [jnp.asarray(a) for a in leaves])
         self.stored = done

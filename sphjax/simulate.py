@@ -109,7 +109,7 @@ class Simulation:
         particles near the walls (``wall_index``; :meth:`wall_room`), at least ``wall_count``
         of them (the count an overflowed list recorded)."""
         nbrs = self.neighbours.allocate(state.position, capacity_factor, volume=self.scene.volume)
-        room = self.wall_room(params, state, capacity_factor, wall_count)
+        room = self.wall_room(params, state, wall_count)
         if not room:
             return nbrs
         return self.jit(self._first_wall_index, static_argnums=3)(params, state, nbrs, room)
@@ -125,18 +125,16 @@ class Simulation:
         params = self.with_bodies(self.at_time(params, state.time), state.bodies)
         return self.rates.near_walls(self.walls_fn(params, state.position), 1, 0.5 * self.neighbours.skin)[1]
 
-    def wall_room(self, params, state, capacity_factor=None, wall_count: int = 0) -> int:
+    def wall_room(self, params, state, wall_count: int = 0) -> int:
         """How many particles the walls' terms are evaluated for: WALL_HEADROOM x those near a
-        wall at ``state`` (:meth:`near_wall_count`, or ``wall_count`` if more) plus 2 % of N,
-        times ``capacity_factor`` over the config's (a re-allocation's growth); 0 (every
-        particle) without walls, with ``walls.cull: false`` or where that would be more than
-        CULL_MOST of them."""
+        wall at ``state`` (:meth:`near_wall_count`, or ``wall_count`` if more) plus 2 % of N
+        plus 8; 0 (every particle) without walls, with ``walls.cull: false`` or where that would
+        be more than CULL_MOST of them."""
         s = self.scene
         if not s.walls or not s.config.walls.cull:
             return 0
-        grow = (capacity_factor or self.neighbours.capacity_factor) / self.neighbours.capacity_factor
         count = max(int(self.jit(self.near_wall_count)(params, state)), int(wall_count))
-        room = int(math.ceil(WALL_HEADROOM * grow * count + 0.02 * s.n_particles)) + 8
+        room = int(math.ceil(WALL_HEADROOM * count + 0.02 * s.n_particles)) + 8
         return 0 if room >= CULL_MOST * s.n_particles else room
 
     def refresh_wall_index(self, params, position, nbrs: Neighbours, force=False) -> Neighbours:

@@ -161,3 +161,36 @@ def test_force_replaces_only_what_sphjax_wrote(tmp_path, monkeypatch, capsys):
         assert main(["run", str(scene), "--out", str(ours), "--force", "--no-progress"]) == 0
     assert (ours / "result.nc").is_file() and (ours / ".sphjax-run").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "thesis", "tiny.yaml"]
+
+
+@pytest.mark.parametrize("saved_culled", [True, False])
+def test_a_checkpoint_restores_a_neighbour_list_whose_wall_index_came_or_went(tmp_path, saved_culled,
+                                                                             monkeypatch):
+    """A re-allocation can make or drop the list of particles near the walls (``walls.cull``):
+    the checkpoint records which, so a resumed run restores the saved list whatever list a
+    fresh start would allocate (this small tank is culled at any share of its particles)."""
+    import jax.numpy as jnp
+
+    import sphjax
+    import sphjax.simulate
+    from sphjax.rundir import RunFolder
+    monkeypatch.setattr(sphjax.simulate, "CULL_MOST", 1.0)
+    raw = dam_break_dict(spacing=0.004, t_end=0.02)
+    sim = sphjax.build(sphjax.build_scene(sphjax.parse_config(raw)))
+    params, state, nbrs = sim.init()
+    culled = sim.allocate(params, state)
+    assert culled.wall_index is not None
+    plain = culled.replace(wall_index=None, wall_count=None)
+    saved, template = (culled, plain) if saved_culled else (plain, culled)
+    folder = RunFolder(tmp_path / "run")
+    folder.path.mkdir(parents=True)
+    folder.checkpoint(3, state, saved, {}, 1.15, force=True)
+    done, st, nb, _, capacity = folder.load_checkpoint(state, template, {})
+    assert done == 3 and capacity == pytest.approx(1.15)
+    if saved_culled:
+        assert np.array_equal(np.asarray(nb.wall_index), np.asarray(culled.wall_index))
+        assert int(nb.wall_count) == int(culled.wall_count)
+    else:
+        assert nb.wall_index is None and nb.wall_count is None
+    assert np.array_equal(np.asarray(nb.j), np.asarray(saved.j))
+    assert np.array_equal(np.asarray(st.position), np.asarray(jnp.asarray(state.position)))

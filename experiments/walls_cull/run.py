@@ -44,7 +44,7 @@ def time_case(case: str, repeats: int, steps: int) -> dict:
         return {"case": case, "particles": scene.n_particles, "note": "not culled (no walls, or room > 40 % of N)"}
     records = sim.init_records()
     frame = sim.jit(sim.frame_fn)
-    variants = {"near walls": nbrs, "all": nbrs.replace(wall_index=None)}
+    variants = {"near walls": nbrs, "all": nbrs.replace(wall_index=None, wall_count=None)}
     steps_per_call = scene.steps_per_frame
     out, times = {}, {k: [] for k in variants}
     for label, nb in variants.items():

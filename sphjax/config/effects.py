@@ -92,7 +92,7 @@ class Walls(Model):
         "evaluate the wall terms only for the particles within the cutoff (plus half the skin) of "
         "some wall, listed at each neighbour rebuild in room for 1.5x their count at allocation "
         "plus 2 % of N (more flags a neighbour overflow, and the run is re-allocated; room for "
-        "more than 40 % of N: all particles, as with false)"))
+        "more than 40 % of N: all particles, as with false; design losses: all)"))
     body_axis: Optional[bool] = Field(None, description=(
         "hold the per-body wall terms as (B, N) arrays instead of one (N,) array per body: the "
         "same maths (float64 rollouts and gradients agree to 1e-12), reverse mode faster and the "

@@ -107,6 +107,9 @@ def loss_fn(scene: Scene, kind: str = "total", part: str | None = None, structur
         scene = open_water_scene(scene, structure)
     sim = dataclasses.replace(build(scene), freeze_massless=structure is not None)
     _, state0, nbrs0 = sim.init(capacity_factor=capacity_factor if capacity_factor else 1.5)
+    # every particle's wall terms: the rollout is one function whose sticky status cannot tell
+    # an overflow of the room near the walls (made for the initial design) from what follows it
+    nbrs0 = nbrs0.replace(wall_index=None, wall_count=None)
     records0 = sim.init_records()
     n_frames = scene.n_frames
 

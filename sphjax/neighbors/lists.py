@@ -65,6 +65,11 @@ class Neighbours:
         return dataclasses.replace(self, **kw)
 
     @property
+    def wall_overflow(self) -> bool:
+        """On the host: more particles came near a wall than ``wall_index`` has room for."""
+        return self.wall_index is not None and int(self.wall_count) > int(self.wall_index.shape[0])
+
+    @property
     def capacity(self) -> int:
         """Stored pair slots: N*K + S for rows, P for a pair list."""
         if self.i is not None:
