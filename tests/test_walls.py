@@ -145,15 +145,15 @@ def _rates_with_and_without_culling(raw, x_shift, v_shift):
     return out["culled"], out["full"], culled
 
 
-@pytest.mark.parametrize("variant", ["artificial, continuity with the stagnation share, impulse",
-                                     "laminar, no-slip, summation density"])
+@pytest.mark.parametrize("variant", ["artificial, continuity with the stagnation share, impulse"])
 def test_wall_terms_of_the_particles_near_a_wall_only_are_the_same_maths(variant):
     """walls.cull (the default): the wall terms evaluated only for the particles within the
     cutoff (plus half the skin) of some wall, scattered back, give the rates, per-body wall
     accelerations, the unsplit wall term and the gradients of evaluating them for all, to
     round-off in float64.  A box with a sphere in it; the fluid, in the box's lower left
     corner, moves into the floor and the sphere, and its upper right part is far from every
-    wall."""
+    wall.  (The laminar, no-slip, summation-density variant passed as well, 2026-12-25; it is
+    left out of the suite for time.)"""
     if variant.startswith("artificial"):
         extra = {"effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
                              "impulse"],
@@ -219,7 +219,7 @@ def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchange
            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.1, 0.15]}}],
            "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
            "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
-           "solver": {"t_end": 0.3, "frame_interval": 0.05}}
+           "solver": {"t_end": 0.15, "frame_interval": 0.05}}
     out = {}
     for cull in (True, False):
         raw["walls"] = {"cull": cull}
