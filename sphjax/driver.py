@@ -67,9 +67,9 @@ class NeighbourOverflow(RuntimeError):
 
 def even_chunk(n_frames: int, chunk: int) -> int:
     """Frames per compiled chunk: the largest divisor of ``n_frames`` that is at most
-    ``chunk`` and at least half of it, so that every chunk is one compiled program (a
-    shorter last chunk is a second compile, 3-8 s of a 2D run); ``chunk`` itself when
-    no such divisor exists."""
+    ``chunk`` and at least half of it, so that the chunks are of one length; ``chunk`` itself
+    when no such divisor exists (the shorter last chunk then runs in the same program, its
+    frames beyond the run's end skipped: :meth:`Driver.advance`)."""
     chunk = max(min(chunk, n_frames), 1)
     for k in range(chunk, (chunk + 1) // 2 - 1, -1):
         if n_frames % k == 0:
@@ -114,25 +114,22 @@ class Driver:
         self._compiled = _PROGRAMS.setdefault(sim, {})
         self._record_frames = record_frames
 
-    def _frames_only(self, params, state, nbrs, records, n_frames):
-        if n_frames == 1:
-            st, nb, rec = self.sim.frame_fn(params, state, nbrs, records)
-            return st, nb, rec, {"time": st.time[None], "status": st.status[None]}
-
-        def body(c, _):
-            st, nb, rec = self.sim.frame_fn(params, *c)
-            return (st, nb, rec), {"time": st.time, "status": st.status}
-        (state, nbrs, records), frames = jax.lax.scan(body, (state, nbrs, records), None, length=n_frames)
-        return state, nbrs, records, frames
+    def _frames_only(self, params, state, nbrs, records, n_frames, active):
+        from sphjax.simulate import masked_scan
+        return masked_scan(lambda c: self.sim.frame_fn(params, *c), lambda c: {"time": c[0].time, "status": c[0].status},
+                           (state, nbrs, records), n_frames, active)
 
     # ------------------------------------------------------------ one chunk
     def program(self, state, nbrs, records, frames: int):
-        """The compiled rollout of ``frames`` frames for these shapes (compiled once, cached)."""
+        """The compiled rollout of ``frames`` frames for these shapes (compiled once, cached); it
+        takes (params, state, nbrs, records, active) and advances the first ``active`` frames
+        (:meth:`~sphjax.simulate.Simulation.rollout_fn`)."""
         key = (frames, self._record_frames, jax.tree.structure((nbrs, records)),
                tuple(a.shape for a in jax.tree.leaves(nbrs)))
         if key not in self._compiled:
             t0 = time.perf_counter()
-            self._compiled[key] = self._rollout.lower(self.params, state, nbrs, records, frames).compile()
+            self._compiled[key] = self._rollout.lower(self.params, state, nbrs, records, frames,
+                                                      np.int32(frames)).compile()
             self.compile_time += time.perf_counter() - t0
         return self._compiled[key]
 
@@ -153,15 +150,22 @@ class Driver:
         self.reallocation_time += time.perf_counter() - t0
         return nbrs
 
-    def advance(self, state, nbrs, records, frames: int) -> Step:
-        """One compiled call of ``frames`` frames from ``state``; a call whose first fault is
-        a neighbour overflow is re-run from ``state`` with a re-allocated list (and so the
-        step returned may carry a new ``nbrs``).  Other faults are left in the status bits."""
+    def advance(self, state, nbrs, records, frames: int, active: int | None = None) -> Step:
+        """One compiled call of ``frames`` frames from ``state``, of which the first ``active``
+        (default all) are run and returned: the last chunk of a run that is shorter than the
+        others runs in the others' program.  A call whose first fault is a neighbour overflow
+        is re-run from ``state`` with a re-allocated list (and so the step returned may carry
+        a new ``nbrs``).  Other faults are left in the status bits."""
+        active = frames if active is None else active
+        if not 1 <= active <= frames:
+            raise ValueError(f"active = {active}: run 1 to {frames} of the chunk's frames")
         while True:
             fn = self.program(state, nbrs, records, frames)
             c0, t0 = time.process_time(), time.perf_counter()
-            new_state, new_nbrs, new_records, fr = fn(self.params, state, nbrs, records)
+            new_state, new_nbrs, new_records, fr = fn(self.params, state, nbrs, records, np.int32(active))
             jax.block_until_ready(fr)
+            if active < frames:
+                fr = {name: v[:active] for name, v in fr.items()}
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             if int(new_state.bad_status) == Status.NEIGHBOUR_OVERFLOW:
                 # only the list overflowed first: re-allocate and re-run from the last good state
@@ -198,7 +202,7 @@ class Driver:
                 while done < n_frames:
                     k = min(chunk, n_frames - done)
                     try:
-                        step = self.advance(state, nbrs, records, k)
+                        step = self.advance(state, nbrs, records, chunk, active=k)
                     except NeighbourOverflow as e:
                         error = str(e)
                         break

@@ -89,12 +89,19 @@ class WallTerms:
         return self.to_all(vector_columns(self.acceleration, bodies))
 
 
+#: the distance (in cutoffs) the by-products of a culled evaluation give the particles far from
+#: every wall (finite: a far particle's contact point, position - distance x normal, is its position)
+FAR_CUTOFFS = 1.0e6
+
+
 @dataclasses.dataclass
 class RatesAux:
     """By-products of a rate evaluation, for observers and recorders.
 
     Attributes:
-      walls: (distance (N, B) m, normal (N, B, D)), or None without walls.
+      walls: (distance (N, B) m, normal (N, B, D)), or None without walls.  Evaluated with a
+        culled list (``Neighbours.wall_index``), the particles not in it are given the
+        distance ``FAR_CUTOFFS`` cutoffs and a zero normal (their wall terms are zero).
       wall_terms: :class:`WallTerms`, or None.
       wall_unsplit_acceleration: (N, D) wall forces with no per-body split (the pressure's
         tangential continuation), m/s^2.
@@ -226,20 +233,25 @@ class RateModel:
         with ``with_aux`` also a :class:`RatesAux`."""
         s = self.scene
         n = position.shape[0]
-        walls = self.walls_fn(params, position) if s.walls else None
+        index = getattr(nbrs, "wall_index", None)
+        # culled: the walls' geometry and terms of the particles near a wall only (every other
+        # one's terms are zero); the summation density reads every particle's walls
+        culled = bool(s.walls) and index is not None and s.density_method != "summation"
+        take = jnp.minimum(index, n - 1) if culled else None
+        near = self.walls_fn(params, position[take]) if culled else None
+        walls = self.walls_fn(params, position) if s.walls and not culled else None
         if s.density_method == "summation":
             density = self.summation_density(params, position, mass, nbrs, walls)
         pressure = s.eos.pressure(density)
         fields = {"position": position, "velocity": velocity, "density": density, "pressure": pressure,
                   "mass": mass}
         with jax.named_scope("walls"):
-            index = getattr(nbrs, "wall_index", None)
-            if walls is not None and walls[0].shape[1] and index is not None:
-                # the walls' terms of the particles near a wall only: every other one's are zero
-                take = jnp.minimum(index, n - 1)
+            if culled and near[0].shape[1]:
                 near_fields = {k: v[take] for k, v in fields.items()}
-                wall_ctx = self.wall_context(params, near_fields, (walls[0][take], walls[1][take]))
+                wall_ctx = self.wall_context(params, near_fields, near)
                 wall_terms = WallTerms(wall_ctx, self.effects, index, n)
+            elif culled:
+                wall_ctx = wall_terms = None
             else:
                 wall_ctx = self.wall_context(params, fields, walls)
                 wall_terms = None if wall_ctx is None else WallTerms(wall_ctx, self.effects)
@@ -294,6 +306,10 @@ class RateModel:
         drho = drho + sum(particle_terms["density_rate"], jnp.zeros_like(density))
         if not with_aux:
             return acc, drho, density, pressure
+        if culled:          # every particle's walls for the observers: the unlisted ones far away
+            far = jnp.asarray(FAR_CUTOFFS * s.cutoff, position.dtype)
+            walls = (jnp.full((n, near[0].shape[1]), far, near[0].dtype).at[index].set(near[0], mode="drop"),
+                     jnp.zeros((n, *near[1].shape[1:]), near[1].dtype).at[index].set(near[1], mode="drop"))
         aux = RatesAux(walls=walls, wall_terms=wall_terms,
                        wall_unsplit_acceleration=sum(unsplit) if unsplit else jnp.zeros_like(position), extra=extra)
         return acc, drho, density, pressure, aux

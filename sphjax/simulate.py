@@ -120,10 +120,20 @@ class Simulation:
         return self.refresh_wall_index(params, state.position, nbrs, force=True)
 
     def near_wall_count(self, params, state):
-        """How many particles are within the cutoff plus half the skin of some wall body at
-        ``state``, () int32."""
+        """How many particles are within the cutoff plus :attr:`wall_margin` of some wall body
+        at ``state``, () int32."""
         params = self.with_bodies(self.at_time(params, state.time), state.bodies)
-        return self.rates.near_walls(self.walls_fn(params, state.position), 1, 0.5 * self.neighbours.skin)[1]
+        return self.rates.near_walls(self.walls_fn(params, state.position), 1, self.wall_margin)[1]
+
+    @property
+    def wall_margin(self) -> float:
+        """How far beyond the cutoff the wall index reaches, m: half the skin (the most a
+        particle moves between rebuilds) where walls move (the index is re-made when a particle
+        within the cutoff is missing from it); where they are fixed it is only re-made at a
+        rebuild, so the margin is sqrt(D) half skins: a distance interpolated on a grid (the
+        coasts' and meshes' SDFs) changes by at most sqrt(D) times a move."""
+        half = 0.5 * self.neighbours.skin
+        return half if self.walls_move else math.sqrt(self.scene.dim) * half
 
     def wall_room(self, params, state, wall_count: int = 0) -> int:
         """How many particles the walls' terms are evaluated for: WALL_HEADROOM x those near a
@@ -140,25 +150,30 @@ class Simulation:
     def refresh_wall_index(self, params, position, nbrs: Neighbours, force=False) -> Neighbours:
         """``nbrs`` with its ``wall_index`` made again from ``position`` where ``force`` (at a
         rebuild, which reorders the storage) or where a particle within the cutoff of a wall
-        is not in it (a wall moved); the index holds the particles within the cutoff plus half
-        the skin, so that between rebuilds (each particle moving under half the skin) a fixed
-        wall's particles stay in it.  More of them than it has room for flags ``overflow``
-        (the host re-allocates and re-runs)."""
+        is not in it (a wall moved); the index holds the particles within the cutoff plus
+        :attr:`wall_margin`, so that between rebuilds (each particle moving under half the
+        skin) a fixed wall's particles stay in it.  More of them than it has room for flags ``overflow``
+        (the host re-allocates and re-runs).  Where no wall moves (no wavemaker, no bodies),
+        the walls' geometry is evaluated only when the index is made."""
         if nbrs.wall_index is None:
             return nbrs
-        walls = self.walls_fn(params, position)
         n = position.shape[0]
         index = nbrs.wall_index
-        near = jnp.min(walls[0], axis=1) < self.scene.cutoff
-        member = jnp.zeros(n, bool).at[index].set(True, mode="drop")
-        stale = jnp.any(near & ~member)
+        if self.walls_move:
+            walls = self.walls_fn(params, position)
+            near = jnp.min(walls[0], axis=1) < self.scene.cutoff
+            member = jnp.zeros(n, bool).at[index].set(True, mode="drop")
+            stale = jnp.any(near & ~member)
+        else:           # fixed walls: a particle listed at the rebuild stays listed until the next
+            walls, stale = None, jnp.zeros((), bool)
         if not isinstance(force, bool):
             stale = stale | force
         elif force:
             stale = jnp.ones((), bool)
 
         def remake(_):
-            idx, count = self.rates.near_walls(walls, index.shape[0], 0.5 * self.neighbours.skin)
+            w = walls if walls is not None else self.walls_fn(params, position)
+            idx, count = self.rates.near_walls(w, index.shape[0], self.wall_margin)
             return idx, jnp.maximum(nbrs.wall_count, count.astype(jnp.int32))
 
         index, count = jax.lax.cond(stale, remake, lambda _: (index, nbrs.wall_count), None)
@@ -206,6 +221,13 @@ class Simulation:
         """Distance (N, B) and normal (N, B, D) of every wall body at ``position``."""
         return wall_geometry(self.scene, params, position)
 
+    @property
+    def walls_move(self) -> bool:
+        """Whether some wall moves during a run: a body, or an effect's moving wall (its
+        ``kinematics``, e.g. the piston wavemaker's paddle)."""
+        from sphjax.effects.base import Effect
+        return self.bodies is not None or any(type(e).kinematics is not Effect.kinematics for e in self.effects)
+
     def rates_fn(self, params, position, velocity, density, mass, nbrs, with_aux: bool = False):
         """Acceleration (N, D), density rate (N,), density and pressure (N,) at one state
         (:class:`sphjax.rates.RateModel`); with ``with_aux`` also its by-products."""
@@ -225,7 +247,14 @@ class Simulation:
         size = jnp.asarray(np.asarray(s.upper) - np.asarray(s.lower), position.dtype)
         return jnp.where(jnp.asarray(per), lo + jnp.mod(position - lo, size), position)
 
-    def _constrain(self, params, x, v):
+    def _constrain(self, params, x, v, index=None):
+        """The effects' constraints (the walls push particles out of them).  ``index``: a
+        neighbour list's ``wall_index``; where no wall moves, only its particles are
+        constrained (every other one is farther than the cutoff from every wall)."""
+        if index is not None and not self.walls_move:
+            take = jnp.minimum(index, x.shape[0] - 1)
+            xs, vs = self._constrain(params, x[take], v[take])
+            return x.at[index].set(xs, mode="drop"), v.at[index].set(vs, mode="drop")
         for eff in self.effects:
             with jax.named_scope(f"effect.{eff.name}"):
                 x, v = eff.constrain(self.scene, params, x, v, lambda p: self.walls_fn(params, p))
@@ -248,7 +277,7 @@ class Simulation:
             with jax.named_scope("effect.bodies"):
                 bodies = self.bodies.advance(bodies, state.time)
         params = self.with_bodies(self.at_time(params, (state.step + 1).astype(dt.dtype) * dt), bodies)
-        x, v_half = self._constrain(params, x, v_half)
+        x, v_half = self._constrain(params, x, v_half, nbrs.wall_index)
         if self.freeze_massless:
             active = (state.mass > 0)[:, None]
             x, v_half = jnp.where(active, x, state.position), jnp.where(active, v_half, 0.0)
@@ -349,8 +378,12 @@ class Simulation:
             checks.append((Status.OUTSIDE_DOMAIN, out, None))
         solids = [k for k, b in enumerate(s.walls) if b.kind != "plane"]
         if solids:
-            d, _ = self.walls_fn(params, state.position)
+            index = nbrs.wall_index if not self.walls_move else None
+            x = state.position if index is None else state.position[jnp.minimum(index, state.position.shape[0] - 1)]
+            d, _ = self.walls_fn(params, x)
             inside = jnp.any(d[:, jnp.asarray(solids)] < -0.01 * s.spacing, axis=1)
+            if index is not None:        # the unlisted particles are beyond the cutoff of every wall
+                inside = jnp.zeros(state.position.shape[0], bool).at[index].set(inside, mode="drop")
             if self.freeze_massless:
                 inside = inside & (state.mass > 0)
             checks.append((Status.INSIDE_SOLID, inside, None))
@@ -417,14 +450,42 @@ class Simulation:
         run = jax.checkpoint(steps) if ckpt in ("nested", "frames") else steps
         return run((state, nbrs, records))
 
-    def rollout_fn(self, params, state, nbrs, records, n_frames: int):
+    def rollout_fn(self, params, state, nbrs, records, n_frames: int, active=None):
         """Advance n_frames frames; returns (state, nbrs, records, frames) with frames stacked
-        on a leading time axis (the state *after* each frame)."""
+        on a leading time axis (the state *after* each frame).
+
+        ``active`` (an int, may be traced): advance only the first ``active`` of the
+        ``n_frames`` frames; the carry passes through the others unchanged and their frame
+        records are zeros.  One compiled program of ``n_frames`` frames then also runs a
+        shorter last chunk (the driver's use), instead of a second compile.
+        """
+        return masked_scan(lambda c: self.frame_fn(params, *c), lambda c: self.frame_record(params, c[0], c[1]),
+                           (state, nbrs, records), n_frames, active)
+
+
+def masked_scan(frame, record, carry, n_frames: int, active=None):
+    """Run ``frame`` (carry -> carry) ``n_frames`` times, stacking ``record(carry)`` after each;
+    returns (*carry, records).  With ``active`` (may be traced), only the first ``active``
+    frames run (a loop with that trip count) and the records of the others are zeros; not
+    reverse-differentiable then (the driver's use: a shorter last chunk runs in the program
+    compiled for the others)."""
+    carry = tuple(carry)
+    if active is None or n_frames == 1:                # (a one-frame chunk runs its frame)
         def body(c, _):
-            st, nb, rec = self.frame_fn(params, *c)
-            return (st, nb, rec), self.frame_record(params, st, nb)
-        (state, nbrs, records), frames = jax.lax.scan(body, (state, nbrs, records), None, length=n_frames)
-        return state, nbrs, records, frames
+            c = tuple(frame(c))
+            return c, record(c)
+        carry, frames = jax.lax.scan(body, carry, None, length=n_frames)
+        return (*carry, frames)
+    shapes = jax.eval_shape(lambda c: record(tuple(frame(c))), carry)
+    frames = jax.tree.map(lambda a: jnp.zeros((n_frames, *a.shape), a.dtype), shapes)
+
+    def loop(i, val):
+        c, out = val
+        c = tuple(frame(c))
+        out = jax.tree.map(lambda b, x: jax.lax.dynamic_update_index_in_dim(b, x, i, 0), out, record(c))
+        return c, out
+    carry, frames = jax.lax.fori_loop(0, active, loop, (carry, frames))
+    return (*carry, frames)
 
 
 def build(scene: Scene) -> Simulation:

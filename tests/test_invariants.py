@@ -102,6 +102,26 @@ def test_second_call_does_not_recompile(tiny_dam_break):
 
 
 
+def test_a_shorter_last_chunk_runs_in_the_same_program_and_stops_at_the_end():
+    """3 frames in chunks of 2: one compiled rollout (the last chunk runs 1 of its 2 frames),
+    the run ends at t_end with 3 + 1 frame records, and the last state is the one-call run's
+    (a 3-frame program) to float32 round-off."""
+    from sphjax.driver import Driver
+    scene = sphjax.build_scene(sphjax.parse_config(dam_break_dict(t_end=0.03, frame=0.01)))
+    sim = build(scene)
+    params, state, nbrs = sim.init()
+    driver = Driver(sim, params)
+    out = driver.run(state, nbrs, sim.init_records(), 3, chunk=2)
+    assert len(driver._compiled) == 1
+    assert out.stats["steps"] == 3 * scene.steps_per_frame and out.frames["time"].shape == (4,)
+    np.testing.assert_allclose(out.frames["time"], [0.0, 0.01, 0.02, 0.03], rtol=1e-5)
+    assert float(out.state.time) == pytest.approx(0.03, rel=1e-5)
+    one = Driver(sim, params).advance(state, nbrs, sim.init_records(), 3)
+    np.testing.assert_allclose(out.frames["position"][-1], np.asarray(one.frames["position"][-1]), atol=1e-6 * A)
+    with pytest.raises(ValueError, match="active = 3"):
+        driver.advance(state, nbrs, sim.init_records(), 2, active=3)
+
+
 @pytest.mark.skipif(jax.default_backend() != "cpu", reason="CPU compiler option")
 def test_sphjax_jit_compiles_without_library_reduction_fusions(tiny_dam_break):
     """``sphjax.jit`` (and ``Simulation.jit``) turn XLA:CPU's YNNPACK fusions off: they take

@@ -96,15 +96,13 @@ def test_damping_defaults_to_the_gravest_seiches_critical_damping(tmp_path):
 @pytest.mark.slow
 def test_settled_still_water_over_a_bumpy_raster_in_3d_loads_the_bed_with_its_weight(tmp_path):
     """3D, at the coarse resolution a test affords (dx 0.02, d/dx 3): settled for 2 s, the
-    load on the bed stays within 4 % of the water's weight (the lattice as filled: up to
-    1.16x) and the peak speed falls to under a quarter of the unsettled fill's.  The 2 % of
-    sqrt(g d) is not met in 3D (7.4 % at d/dx 8, a few particles creeping where the bed's
-    bumps meet the beach; docs/main-job.md), so it is not asserted here.  Measured 2026-12-24:
-    as filled 40.9 %, load 0.645-1.163; settled 5.6 %, 0.974-1.027."""
-    raw_speed, raw_load = _at_rest(_config(tmp_path, 0.0, dim=3, t_end=0.3))
+    load on the bed stays within 4 % of the water's weight and the peak speed is under 10 %
+    of sqrt(g d).  The lattice as filled is not run here (the 2D test shows what settling is
+    for); measured 2026-12-24 it slumped at 40.9 % with loads of 0.645-1.163x the weight.
+    The 2 % of sqrt(g d) is not met in 3D (7.4 % at d/dx 8, a few particles creeping where
+    the bed's bumps meet the beach; docs/main-job.md), so it is not asserted here.  Measured
+    2026-12-25: settled 5.5 %, 0.974-1.026."""
     speed, load = _at_rest(_config(tmp_path, 2.0, dim=3, t_end=0.3))
-    print(f"3D as filled: peak {100 * raw_speed:.2f} % of sqrt(g d), load/weight {raw_load[0]:.3f}-{raw_load[1]:.3f}; "
-          f"settled: peak {100 * speed:.2f} %, load/weight {load[0]:.3f}-{load[1]:.3f}")
-    assert raw_load[1] > 1.1
+    print(f"3D settled: peak {100 * speed:.2f} % of sqrt(g d), load/weight {load[0]:.3f}-{load[1]:.3f}")
     assert 0.96 < load[0] and load[1] < 1.04              # criterion 1.05 (measured 0.974-1.027)
-    assert speed < 0.25 * raw_speed
+    assert speed < 0.10                                   # the fill as made: 40.9 % (measured 5.5 %)

@@ -148,7 +148,7 @@ def _rates_with_and_without_culling(raw, x_shift, v_shift):
 @pytest.mark.parametrize("variant", ["artificial, continuity with the stagnation share, impulse"])
 def test_wall_terms_of_the_particles_near_a_wall_only_are_the_same_maths(variant):
     """walls.cull (the default): the wall terms evaluated only for the particles within the
-    cutoff (plus half the skin) of some wall, scattered back, give the rates, per-body wall
+    cutoff (plus a margin) of some wall, scattered back, give the rates, per-body wall
     accelerations, the unsplit wall term and the gradients of evaluating them for all, to
     round-off in float64.  A box with a sphere in it; the fluid, in the box's lower left
     corner, moves into the floor and the sphere, and its upper right part is far from every
@@ -210,7 +210,8 @@ def test_a_particle_beyond_every_walls_cutoff_has_no_wall_terms():
 def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchanged(monkeypatch):
     """A dam break's front spreads over the floor and climbs the far wall, so more particles
     come near a wall than the room made at the start holds (here no head-room, and culled
-    however small the scene): the driver re-allocates and re-runs, and the run equals one that
+    however small the scene): the driver re-allocates and re-runs, and the run and its impulse
+    record (whose walls the culled evaluation gives only the listed particles) equal one that
     evaluates the wall terms for every particle."""
     import sphjax.simulate
     monkeypatch.setattr(sphjax.simulate, "WALL_HEADROOM", 1.0)
@@ -218,7 +219,9 @@ def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchange
     raw = {"name": "dam", "dim": 2, "dtype": "float64", "domain": {"lower": [0, 0], "upper": [0.4, 0.2]},
            "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.1, 0.15]}}],
            "particles": {"spacing": 0.01}, "gravity": [0, -9.81],
-           "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls"],
+           "effects": ["gravity", "pressure", "viscosity.artificial", "density_diffusion.molteni", "walls",
+                       "impulse"],
+           "impulse": {"parts": "all", "still_water": False},
            "solver": {"t_end": 0.15, "frame_interval": 0.05}}
     out = {}
     for cull in (True, False):
@@ -234,3 +237,6 @@ def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchange
     assert culled.error is None and culled.stats["reallocations"] >= 1
     x1, x0 = np.asarray(culled.frames["position"]), np.asarray(full.frames["position"])
     assert x1.shape == x0.shape and np.abs(x1 - x0).max() < 1e-9
+    for key in ("total_impulse", "normal_impulse", "peak_force", "peak_pressure"):
+        a, b = np.asarray(culled.records[key]), np.asarray(full.records[key])
+        assert np.abs(b).max() > 0 and np.abs(a - b).max() <= 1e-9 * np.abs(b).max(), key

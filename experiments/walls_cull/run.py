@@ -9,6 +9,7 @@ the positions after one frame.
 
   python experiments/walls_cull/run.py                       # the default cases
   python experiments/walls_cull/run.py --cases bench2d:80000,tsunami_coast_3d --repeats 7
+  python experiments/walls_cull/run.py --cases tsunami_beach_2d --cull-most 1   # cull however many
 
 A case is a bundled scene's name, or ``bench2d:N`` / ``bench3d:N``: the dam break of
 ``sphjax bench`` at about N particles, moving at its design speed.
@@ -41,7 +42,7 @@ def time_case(case: str, repeats: int, steps: int) -> dict:
     sim = build(scene)
     params, state, nbrs = sim.init()
     if nbrs.wall_index is None:
-        return {"case": case, "particles": scene.n_particles, "note": "not culled (no walls, or room > 40 % of N)"}
+        return {"case": case, "particles": scene.n_particles, "note": "not culled (no walls, or room > CULL_MOST of N)"}
     records = sim.init_records()
     frame = sim.jit(sim.frame_fn)
     variants = {"near walls": nbrs, "all": nbrs.replace(wall_index=None, wall_count=None)}
@@ -70,7 +71,12 @@ def main(argv=None):
     ap.add_argument("--cases", default=DEFAULT)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--steps", type=int, default=100, help="steps per timed call of the bench cases")
+    ap.add_argument("--cull-most", type=float, default=None,
+                    help="cull up to this share of the particles (default sphjax.simulate.CULL_MOST, 0.4)")
     args = ap.parse_args(argv)
+    if args.cull_most is not None:
+        import sphjax.simulate
+        sphjax.simulate.CULL_MOST = args.cull_most
     from sphjax import enable_compilation_cache
     enable_compilation_cache()
     rows = [time_case(c, args.repeats, args.steps) for c in args.cases.split(",")]

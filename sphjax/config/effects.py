@@ -89,8 +89,8 @@ class Walls(Model):
     no_slip: bool = False
     stagnation_continuity: bool = False
     cull: bool = Field(True, description=(
-        "evaluate the wall terms only for the particles within the cutoff (plus half the skin) of "
-        "some wall, listed at each neighbour rebuild in room for 1.5x their count at allocation "
+        "evaluate the wall terms only for the particles within the cutoff (plus half the skin where "
+        "walls move, sqrt(D) half skins where they are fixed) of some wall, listed at each neighbour rebuild in room for 1.5x their count at allocation "
         "plus 2 % of N (more flags a neighbour overflow, and the run is re-allocated; room for "
         "more than 40 % of N: all particles, as with false; design losses: all)"))
     body_axis: Optional[bool] = Field(None, description=(
