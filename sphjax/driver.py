@@ -109,6 +109,7 @@ class Driver:
         self.reallocation_time = 0.0        # host time of the re-allocations, s
         self.reallocations = 0
         self.reallocated_at = []
+        self.wall_count = 0                 # the most particles any list counted near the walls
         self._rollout = sim.jit(sim.rollout_fn if record_frames else self._frames_only, static_argnums=4)
         # compiled programs are shared by every driver of one simulation (ensemble members)
         self._compiled = _PROGRAMS.setdefault(sim, {})
@@ -146,7 +147,10 @@ class Driver:
             self.capacity *= 1.5
         t0 = time.perf_counter()
         counted = 0 if overflowed is None or overflowed.wall_count is None else int(overflowed.wall_count)
-        nbrs = self.sim.allocate(self.params, state, self.capacity, wall_count=counted)
+        # the most counted so far: a list made without the index (too many near the walls) counts
+        # nothing, and must not bring back an index that room already outgrew
+        self.wall_count = max(self.wall_count, counted)
+        nbrs = self.sim.allocate(self.params, state, self.capacity, wall_count=self.wall_count)
         self.reallocation_time += time.perf_counter() - t0
         return nbrs
 

@@ -240,3 +240,24 @@ def test_a_run_that_outgrows_the_room_near_the_walls_is_reallocated_and_unchange
     for key in ("total_impulse", "normal_impulse", "peak_force", "peak_pressure"):
         a, b = np.asarray(culled.records[key]), np.asarray(full.records[key])
         assert np.abs(b).max() > 0 and np.abs(a - b).max() <= 1e-9 * np.abs(b).max(), key
+
+
+def test_a_list_that_outgrew_its_room_near_the_walls_stays_whole_at_the_next_reallocation(monkeypatch):
+    """A re-allocation after a list counted more particles near the walls than culling allows
+    makes a list without the index; a later re-allocation (its pairs overflowed) must not bring
+    the index back at the start's count (a run that re-ran its first chunk 5 times did)."""
+    import sphjax.simulate
+    from sphjax.driver import Driver
+    monkeypatch.setattr(sphjax.simulate, "CULL_MOST", 1.0)
+    raw = {"name": "dam", "dim": 2, "domain": {"lower": [0, 0], "upper": [0.4, 0.2]},
+           "fluid": [{"region": {"type": "box", "lower": [0.0, 0.0], "upper": [0.1, 0.15]}}],
+           "particles": {"spacing": 0.01}, "gravity": [0, -9.81], "effects": ["gravity", "pressure", "walls"],
+           "solver": {"t_end": 0.05, "frame_interval": 0.05}}
+    sim = sphjax.build(_scene(raw))
+    params, state, nbrs = sim.init()
+    n = state.position.shape[0]
+    assert nbrs.wall_index is not None and nbrs.wall_index.shape[0] < n
+    driver = Driver(sim, params)
+    whole = driver.reallocate(state, nbrs.replace(wall_count=jnp.asarray(n, jnp.int32)))   # all near a wall
+    assert whole.wall_index is None
+    assert driver.reallocate(state, whole).wall_index is None
